@@ -8,9 +8,9 @@ the millisecond. One sensor per drone at a time (one active slot); one drone per
 
 Policies:
 - ``schedule`` (``gcs sitl --plan DIR``): the drone's slots from plan.json. Mission items are matched to the
-  plan's waypoints by position; a "current" event for the item of waypoint w starts leg w, its "reached"
-  event starts hover w; RTL / LAND starts the return leg. Leg slots are by distance from the leg's start,
-  hover slots by time since arrival.
+  plan's waypoints by position (``sitl.item_map``; a battery sortie holds a run of them); a "current" event for
+  the item of waypoint w starts leg w, its "reached" event starts hover w; RTL / LAND starts the return leg.
+  Leg slots are by distance from the leg's start, hover slots by time since arrival.
 - ``greedy`` (no schedule): in each sub-step, the sensor with data left, in range, not held by another drone,
   with the best instantaneous rate (its fading gain at the start of the sub-step).
 - ``adaptive`` (``--adaptive``): the schedule, plus holds, as a companion computer pausing the mission with
@@ -18,6 +18,8 @@ Policies:
   decision points of ``sitl.schedule.Slot``: until the sensor lacks no more than its later slots will bring
   at the rate seen so far (nothing, at this drone's last slot of it), or ``cap_s``. The hold time is reported.
 
+A later battery sortie (its mission starts past the route's first waypoint) continues the drone's flight:
+``got_bits``, ``S<i>``, ``RX_MBIT`` add up over all its sorties, ``D<i>`` is on its first sortie's clock.
 Reports (``sitl.payload_reports``; ``gcs fly`` reads them): NAMED_VALUE_FLOAT ``RX_MBIT``, ``RX_PLAN``,
 ``RX_XTRA_S``, ``S<i>`` (Mbit from sensor i, its index in plan.json's ``collection.sensors``), ``D<i>`` (the
 mission time its last bit arrived); STATUSTEXT ``rx <id> complete t=<s> s`` and ``hold <s> s for <n> sensor(s)
@@ -32,6 +34,7 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from pyproj import Geod
 
+from sitl.item_map import map_items
 from sitl.payload_reports import Reports
 from sitl.radio import SensorField, coherence_time_s
 from sitl.schedule import DroneSchedule, Slot
@@ -44,7 +47,6 @@ _GEOD = Geod(ellps="WGS84")
 POLICIES = ("schedule", "greedy", "adaptive")
 #: Default longest adaptive hold at one place (simulated seconds); see README for why it suffices.
 DEFAULT_CAP_S = 300.0
-_WP_MATCH_M = 2.0  # a mission item within this distance of a plan waypoint is that waypoint
 
 
 class Payload:
@@ -60,16 +62,21 @@ class Payload:
         self._seq_map: dict[int, tuple] = {}
         self._items_ref = None
         self._mismatch: str | None = None
+        self._first_wp = 0
         self._reset()
         self.reports = Reports()
 
     def _reset(self) -> None:
-        """A new mission from the ground: nothing received yet."""
+        """A new flight from the ground (a mission, or a drone's first battery sortie): nothing received yet."""
         self.fading = self.field.fading(self.drone)
-        self.got_bits = [0.0] * len(self.field)  # from each sensor, by this drone
+        self.got_bits = [0.0] * len(self.field)  # from each sensor, by this drone, over all its sorties
         self.executed: list[tuple] = []  # (sensor, kind, key, t0, t1): what was actually received, merged
         self.extra_s = 0.0
-        self.mission_start_s: float | None = None
+        self.mission_start_s: float | None = None  # the flight's (its first sortie's) start
+        self._reset_mission()
+
+    def _reset_mission(self) -> None:
+        """A mission (one sortie) from the ground: where in the schedule the drone is."""
         self._phase: tuple = ("idle", -1)
         self._arrive_s = 0.0
         self._hold: dict | None = None  # {"targets": {sensor: bits}, "t0": s, "where": text}
@@ -83,44 +90,44 @@ class Payload:
     def _map_items(self, items) -> None:
         if items is self._items_ref:
             return
-        self._items_ref, self._seq_map = items, {}
+        self._items_ref, self._seq_map, self._first_wp = items, {}, 0
         if self.schedule is None:
             return
         self.policy = self.base_policy
-        wps, w = self.schedule.waypoints, 0
-        for it in items:
-            if it.command in (mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_TIME) and w < len(wps) \
-                    and (it.x or it.y):
-                if _GEOD.inv(it.lon_deg, it.lat_deg, wps[w][1], wps[w][0])[2] <= _WP_MATCH_M:
-                    self._seq_map[it.seq] = ("wp", w)
-                    w += 1
-            elif it.command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LAND) and w == len(wps):
-                self._seq_map[it.seq] = ("home", len(wps))
-        if w < len(wps):  # (also while an upload is in progress)
-            self._mismatch = f"the mission matches only {w} of the plan's {len(wps)} waypoints"
-            self.policy, self._seq_map = "greedy", {}
+        m = map_items(items, self.schedule.waypoints, self.schedule.sorties)  # (also while an upload is in progress)
+        self._mismatch, self._first_wp = m.mismatch, m.first
+        if m.mismatch:
+            self.policy = "greedy"
         else:
-            self._mismatch = None
+            self._seq_map = m.seqs
 
     def _on_event(self, event) -> None:
         kind = event.kind
         target = self._seq_map.get(event.seq)
+        place = target[0] if target else None
         if kind == "mission_start":
-            self.field.begin(self.drone)
-            self._reset()
+            # a later battery sortie of the plan (it starts past the route's first waypoint) goes on with the
+            # drone's flight: what it brings home adds to what the earlier sorties did, the sensors keep theirs
+            later = self.schedule is not None and not self._mismatch and self._first_wp > 0 \
+                and self.mission_start_s is not None
+            self.field.begin(self.drone, later_sortie=later)
+            self._reset_mission() if later else self._reset()
             if self.schedule is not None and self._mismatch:
                 log.warning("drone %d: %s; its payload listens greedily", self.drone, self._mismatch)
                 self._text("payload: mission is not the plan's; greedy")
-            self.mission_start_s = event.time_s
+            if not later:
+                self.mission_start_s = event.time_s
         elif kind == "current":
             self._item_seq = event.seq
             greedy = self.policy == "greedy" and self.mission_start_s is not None
-            self._phase = ("leg", target[1]) if target else ("fly", event.seq) if greedy else ("idle", -1)
-        elif kind == "reached" and self._phase[0] == "leg" and self.policy == "adaptive" and target \
-                and target[0] == "wp":
+            self._phase = (("leg", target[1]) if place in ("wp", "leave", "home") else ("idle", -1) if target
+                           else ("fly", event.seq) if greedy else ("idle", -1))
+        elif kind == "reached" and self._phase[0] == "leg" and self.policy == "adaptive" and place in ("wp", "leave"):
             self._pass_leg(self._phase[1], math.inf)  # the leg's end: its decision points are all behind
-        if kind == "reached" and target and target[0] == "wp":
+        if kind == "reached" and place in ("wp", "enter"):
             self._phase, self._arrive_s = ("hover", target[1]), event.time_s
+        elif kind == "reached" and place in ("leave", "enter_leave"):
+            self._phase = ("idle", -1)  # the next sortie hovers here; this one turns home
         elif kind in ("landed", "mission_home"):
             self._phase = ("idle", -1)
             self._report_all()
@@ -378,9 +385,7 @@ class Payload:
         return self.reports.due(sim_s, wall_s, self.got_bits, planned, self.extra_s)
 
 
-class _Still:
-    """The flight as the radio sees it during a hold: not moving (for the coherence time)."""
-
+class _Still:  # the flight as the radio sees it during a hold: not moving (for the coherence time)
     velocity_mps = staticmethod(lambda: (0.0, 0.0, 0.0))
 
 

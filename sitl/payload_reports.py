@@ -3,9 +3,9 @@
 - NAMED_VALUE_FLOAT ``RX_MBIT`` (Mbit received by this drone), ``RX_PLAN`` (Mbit its schedule plans),
   ``RX_XTRA_S`` (adaptive hold seconds so far), every wall second;
 - NAMED_VALUE_FLOAT ``S<i>`` = Mbit this drone received from sensor i (the index in plan.json's
-  ``collection.sensors``): when a transmission from it ends, at the end of the mission, and in the
-  round-robin; ``D<i>`` = mission time (s since this drone's mission start) when sensor i's last bit arrived,
-  sent by the drone that received it;
+  ``collection.sensors``) over all its battery sorties: when a transmission from it ends, at the end of the
+  mission, and in the round-robin; ``D<i>`` = mission time (s since this drone's first sortie's start) when
+  sensor i's last bit arrived, sent by the drone that received it;
 - STATUSTEXT ``rx <id> complete t=<s> s`` and ``hold <s> s for <n> sensor(s) at <where>`` for the operator.
 
 Values and texts are queued when they happen and sent three times, 0.3 s (wall) apart, so a lossy link

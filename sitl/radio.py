@@ -182,10 +182,12 @@ class SensorField:
         shadow = rng.normal(0.0, self.shadowing_db, n) if self.shadowing_db > 0 else np.zeros(n)
         self.sensors = [_Sensor(i, a, b, c, float(s), c) for (i, a, b, c), s in zip(self._rows, shadow)]
 
-    def begin(self, drone: int) -> None:
+    def begin(self, drone: int, later_sortie: bool = False) -> None:
         """A drone takes off on a mission. The first one after every drone has landed from an earlier
-        mission starts a new flight of the field: the sensors have new data, the shadowing is drawn again."""
-        if not self.flying and any(s.left_bits < s.data_bits or s.busy for s in self.sensors):
+        mission starts a new flight of the field: the sensors have new data, the shadowing is drawn again;
+        unless it is a drone's later battery sortie, which goes on with the flight (every drone may be on
+        the ground during a battery swap)."""
+        if not later_sortie and not self.flying and any(s.left_bits < s.data_bits or s.busy for s in self.sensors):
             self._new_flight()
         self.flying.add(int(drone))
 

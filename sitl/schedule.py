@@ -48,6 +48,8 @@ class DroneSchedule:
     sys_id: int
     waypoints: tuple[tuple[float, float], ...]  # (lat, lon) of each waypoint, in order
     slots: tuple[Slot, ...]
+    #: battery sorties the drone flies (plan.json uavs[].sorties): each one's mission holds a run of the waypoints
+    sorties: int = 1
 
     @property
     def planned_bits(self) -> float:
@@ -106,10 +108,11 @@ def parse_plan(doc: dict, path: str = "plan.json") -> PlanSchedule:
         home = (float(doc["home"]["lat"]), float(doc["home"]["lon"]))
         sensors = tuple((s["id"], float(s["lat"]), float(s["lon"]), float(s["data_mbit"]) * 1e6)
                         for s in coll["sensors"])
-        raw, pads = {}, {}
+        raw, pads, sorties = {}, {}, {}
         for uav, coll_uav in zip(doc["uavs"], coll["uavs"]):
             wps = tuple((float(w["lat"]), float(w["lon"])) for w in uav["waypoints"])
             raw[int(coll_uav["sys_id"])] = (wps, coll_uav["schedule"])
+            sorties[int(coll_uav["sys_id"])] = max(1, len(uav.get("sorties") or []))
             if isinstance(uav.get("pad"), dict):
                 pads[int(coll_uav["sys_id"])] = (float(uav["pad"]["lat"]), float(uav["pad"]["lon"]))
     except (KeyError, TypeError, ValueError) as exc:
@@ -149,7 +152,7 @@ def parse_plan(doc: dict, path: str = "plan.json") -> PlanSchedule:
                 slots.append(Slot("hover", int(e["waypoint"]), lo, lo + float(e["duration_s"]), **common))
             else:
                 slots.append(Slot("leg", int(e["leg"]), float(e["from_m"]), float(e["to_m"]), **common))
-        drones[sys_id] = DroneSchedule(sys_id, wps, tuple(slots))
+        drones[sys_id] = DroneSchedule(sys_id, wps, tuple(slots), sorties[sys_id])
     return PlanSchedule(home, sensors, drones, pads)
 
 

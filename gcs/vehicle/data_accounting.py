@@ -4,13 +4,16 @@ A vehicle with a payload radio (``gcs sitl --plan DIR``; any payload that speaks
 on its own clock (see ``sitl.payload``):
 
 - NAMED_VALUE_FLOAT ``S<i>``: Mbit this drone has received from sensor i (index into plan.json's
-  ``collection.sensors``), monotone within a flight, so the largest value heard is the latest;
-- NAMED_VALUE_FLOAT ``D<i>``: the drone's mission time when sensor i's last bit arrived;
+  ``collection.sensors``), monotone within a flight, so the largest value heard is the latest. A flight is all
+  the drone's battery sorties: the payload counts what it carries home over every one (``gcs sitl`` does);
+- NAMED_VALUE_FLOAT ``D<i>``: the drone's mission time when sensor i's last bit arrived, from its first sortie's
+  start (the common clock of ``gcs fly``);
 - NAMED_VALUE_FLOAT ``RX_MBIT`` / ``RX_PLAN`` / ``RX_XTRA_S``: the drone's total, planned total, and
   adaptive hold seconds.
 
-Only values stamped (``time_boot_ms``) at or after the drone's ``mission start t=`` marker count, so a
-vehicle's reports from an earlier flight are not mixed in. A sensor's collected data is the sum over drones;
+Only values stamped (``time_boot_ms``) at or after the first ``mission start t=`` marker this watch hears from
+the drone (its first sortie's start) count, so a vehicle's reports from an earlier flight are not mixed in and
+a sensor completed in an earlier sortie keeps its report. A sensor's collected data is the sum over drones;
 it is complete when that reaches what plan.json says it holds (or a drone reported its completion).
 """
 
@@ -115,9 +118,8 @@ class DataWatch:
             if name == "STATUSTEXT":
                 m = _START.search(str(fields.get("text", "")))
                 if m:
-                    start = float(m.group(1)) * 1000
-                    if self._start_ms.get(sys_id) != start:
-                        self._start_ms[sys_id] = start
+                    # the flight's first start: a later sortie's start must not hide what earlier ones reported
+                    self._start_ms.setdefault(sys_id, float(m.group(1)) * 1000)
             elif name == "NAMED_VALUE_FLOAT":
                 key = str(fields.get("name", "")).rstrip("\x00")
                 self._values.setdefault(sys_id, []).append(

@@ -44,3 +44,22 @@ def test_sums_drones_takes_latest_values_and_names_shortfalls():
     rows = report.sensors_json()
     assert rows[1] == {"id": 7, "required_mbit": 4.0, "collected_mbit": 2.5, "complete": False, "complete_s": None,
                        "lat": 1.1, "lon": 2.1}
+
+
+def test_a_drone_s_battery_sorties_count_as_one_flight():
+    """The payload's S<i> add up over a drone's sorties (gcs sitl): what an earlier sortie reported (a sensor it
+    completed, D<i>) is not hidden by a later sortie's start marker."""
+    w = DataWatch(COLLECTION)
+    w.feed(1, "STATUSTEXT", {"text": "mission start t=10.000 s"})  # sortie 1
+    _value(w, 1, 40.0, "S1", 4.0)
+    _value(w, 1, 41.0, "D1", 31.0)  # sensor 7 done in sortie 1, 31 s after the common start
+    _value(w, 1, 60.0, "S0", 2.0)
+    w.feed(1, "STATUSTEXT", {"text": "mission start t=300.000 s"})  # sortie 2, after the swap
+    w.feed(1, "STATUSTEXT", {"text": "mission start t=300.000 s"})  # (texts are repeated)
+    _value(w, 1, 350.0, "S0", 10.0)  # the whole flight's: 2 Mbit before the swap, 8 after
+    report = w.report()
+    by_id = {s.id: s for s in report.sensors}
+    assert by_id[7].complete and by_id[7].collected_mbit == pytest.approx(4.0)
+    assert by_id[7].complete_s == pytest.approx(31.0)
+    assert by_id["A"].complete and by_id["A"].collected_mbit == pytest.approx(10.0)
+    assert report.collected_mbit[1] == pytest.approx(14.0)
