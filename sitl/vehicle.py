@@ -44,6 +44,9 @@ class VehicleConfig:
     # put the vehicle down at the home of each mission uploaded while it is landed and disarmed
     auto_home: bool = False
     battery: object = None  # sitl.battery.BatteryModel: drained by the flight, RTL failsafe at the reserve
+    #: simulated seconds the vehicle stands landed and disarmed before its drained pack is swapped for a full one
+    #: (the operator's swap; inf: never). Our choice, not the plan's battery_swap_s, which sitl does not read.
+    battery_swap_s: float = 60.0
 
     def __post_init__(self):
         if self.firmware not in FIRMWARES:
@@ -106,7 +109,7 @@ class Vehicle:
             self.battery = Battery(config.battery)
             self.flight.on_piece = self.battery.drain
         self._battery_state = "ok"  # "ok", "low" (failsafe RTL sent), "empty" (landing where it is)
-        self._was_armed = False
+        self._down_since_s: float | None = None  # simulated time it last stood landed and disarmed
         self.payload = None  # sitl.payload.Payload: the data-collection radio, if the vehicle carries one
 
     # --- small helpers -----------------------------------------------------------------------------
@@ -313,15 +316,22 @@ class Vehicle:
         return events
 
     def _battery_watch(self) -> None:
-        """The battery failsafe (sitl.battery): RTL at the reserve, land at empty; a fresh pack at each arming
-        on the ground after a flight (the operator swapped it between sorties)."""
+        """The battery failsafe (sitl.battery): RTL at the reserve, land at empty; a full pack once the vehicle has
+        stood landed and disarmed for ``battery_swap_s`` after using some (the operator swapped it between
+        sorties), announced by STATUSTEXT ``battery swapped`` and a SYS_STATUS / BATTERY_STATUS at once."""
         b = self.battery
         if b is None:
             return
-        if self.armed and not self._was_armed and self.flight.landed and b.used_j > 0:
+        down = self.flight.landed and not self.armed
+        if not down:
+            self._down_since_s = None
+        elif self._down_since_s is None:
+            self._down_since_s = self.flight.time_s
+        elif b.used_j > 0 and self.flight.time_s - self._down_since_s >= self.config.battery_swap_s:
             b.used_j, self._battery_state = 0.0, "ok"
             self._text(mavlink.MAV_SEVERITY_INFO, f"battery swapped: {b.model.battery_wh:g} Wh")
-        self._was_armed = self.armed
+            for msg_id in (mavlink.MAVLINK_MSG_ID_SYS_STATUS, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS):
+                self._next_due[msg_id] = 0.0
         if self.flight.landed:
             return
         if b.empty and self._battery_state != "empty":

@@ -78,6 +78,9 @@ def _battery_model(airframe, firmware, battery_wh, reserve):
               help="Battery energy, Wh. Default: the airframe template's energy.battery_wh.")
 @click.option("--reserve", type=click.FloatRange(min=0, max=1, max_open=True), metavar="FRACTION",
               help="Failsafe RTL when this fraction is left. Default: the template's energy.reserve_fraction.")
+@click.option("--battery-swap-s", "battery_swap_s", type=click.FloatRange(min=0), default=60.0, show_default=True,
+              metavar="S", help="Simulated seconds a vehicle stands landed and disarmed before its used pack is "
+                                "swapped for a full one (the operator's swap between sorties); inf: never.")
 @click.option("--loss", type=click.FloatRange(0.0, 1.0, max_open=True), default=0.0, show_default=True,
               help="Telemetry radio: fraction of MAVLink datagrams lost, each way, independently (seeded by --seed).")
 @click.option("--latency-ms", type=click.FloatRange(min=0.0), default=0.0, show_default=True,
@@ -87,7 +90,7 @@ def _battery_model(airframe, firmware, battery_wh, reserve):
                    "Default: no limit.")
 @radio_options
 def sitl(uavs, sys_ids, home_text, speedup, capacity, firmware, speed_mps, targets, port_base, airframe, battery_wh,
-         reserve, loss, latency_ms, baud, **radio):
+         reserve, battery_swap_s, loss, latency_ms, baud, **radio):
     """Start simulated multirotors until Ctrl-C.
 
     Each vehicle sends MAVLink 2 from its own UDP port to 127.0.0.1:14540 (gcs upload / gcs fly listen
@@ -109,7 +112,8 @@ def sitl(uavs, sys_ids, home_text, speedup, capacity, firmware, speed_mps, targe
     config = VehicleConfig(firmware=firmware, home_lat_deg=lat, home_lon_deg=lon,
                            home_alt_amsl_m=DEFAULT_HOME[2] if alt is None else alt, capacity=capacity,
                            default_speed_mps=speed_mps, auto_home=not home_text,
-                           battery=_battery_model(airframe, firmware, battery_wh, reserve))
+                           battery=_battery_model(airframe, firmware, battery_wh, reserve),
+                           battery_swap_s=battery_swap_s)
     try:
         link_model = RadioModel(loss=loss, latency_s=latency_ms / 1000.0, baud=baud, seed=radio["radio_seed"])
         fleet = make_fleet(sys_ids, config, speedup, tuple(targets) or DEFAULT_TARGETS, port_base=port_base,
@@ -149,8 +153,9 @@ def sitl(uavs, sys_ids, home_text, speedup, capacity, firmware, speed_mps, targe
                    f"capacity {capacity}{link_text}; Ctrl-C stops")
         if config.battery is not None:
             b = config.battery
+            swap = "never swapped" if battery_swap_s == float("inf") else f"swapped {battery_swap_s:g} s after landing"
             click.echo(f"battery {b.battery_wh:g} Wh, failsafe RTL at {b.reserve_fraction:.0%} (airframe "
-                       f"{airframe or _DEFAULT_AIRFRAME[firmware]})")
+                       f"{airframe or _DEFAULT_AIRFRAME[firmware]}), {swap}")
         if radio_line:
             click.echo(radio_line)
         sys.stdout.flush()

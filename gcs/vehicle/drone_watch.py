@@ -63,6 +63,10 @@ class DroneWatch:
         self.home_marker_wall_s: float | None = None
         self._last_vz = 0.0
         self.energy = EnergyWatch(fresh_pack)  # a later sortie (fresh_pack): its swapped pack counts from 0
+        #: the pack's charge (%) the vehicle last reported (BATTERY_STATUS / SYS_STATUS battery_remaining), and
+        #: the wall clock it came at; None until one says (-1 there: the vehicle does not estimate it)
+        self.battery_pct: float | None = None
+        self.battery_wall_s: float | None = None
         self.vclock = vclock or VehicleClock()  # the vehicle's clock between samples (kept across its sorties)
         self._created_s = time.monotonic()
         self.last_heard_s = time.monotonic()  # wall clock of the last message from this drone
@@ -71,7 +75,7 @@ class DroneWatch:
         self._subs = [
             self._plugin.subscribe_message(name, self._on_message)
             for name in ("GLOBAL_POSITION_INT", "MISSION_CURRENT", "HEARTBEAT", "EXTENDED_SYS_STATE", "STATUSTEXT",
-                         "BATTERY_STATUS")
+                         "BATTERY_STATUS", "SYS_STATUS")
         ]
 
     def command_start(self, wait_s: float = 3.0) -> None:
@@ -125,8 +129,12 @@ class DroneWatch:
                 self.on_ground_state = self.ext_airborne and state == _MAV_LANDED_STATE_ON_GROUND
             elif name == "GLOBAL_POSITION_INT":
                 self._on_position(f)
-            elif name == "BATTERY_STATUS":
-                self.energy.sample(f, self.commanded)
+            elif name in ("BATTERY_STATUS", "SYS_STATUS"):
+                if name == "BATTERY_STATUS":
+                    self.energy.sample(f, self.commanded)
+                pct = f.get("battery_remaining", -1)
+                if isinstance(pct, (int, float)) and 0 <= pct <= 100:
+                    self.battery_pct, self.battery_wall_s = float(pct), time.monotonic()
             elif name == "STATUSTEXT":
                 text = str(f.get("text", ""))
                 if self.commanded and self.fence_breach is None and text.lower().startswith("fence breach"):

@@ -18,7 +18,8 @@ class EnergyWatch:
     """BATTERY_STATUS ``energy_consumed`` (hJ) from the arming command on, and the battery failsafe's text.
 
     The share is counted from the last reading before the arming command (a reading after it may come late);
-    a reading that drops below that is a fresh pack (swapped between sorties): counted from 0.
+    a reading that drops below that is a fresh pack (swapped between sorties): counted from 0. Once the sortie
+    has used some, a reading that drops is the next swap (after its touchdown) and is not counted.
     Called under the watch's lock."""
 
     _FAILSAFE = re.compile(r"battery.*(failsafe|low|critical|empty)|(failsafe|low|critical).*battery", re.I)
@@ -41,6 +42,8 @@ class EnergyWatch:
             if not self.fresh_pack:
                 self.pre_hj = float(hj)
             return
+        if self.last_hj is not None and self.base_hj is not None and self.base_hj < self.last_hj and hj < self.last_hj:
+            return  # the pack was swapped after this sortie used some (after its touchdown): it used what it last said
         if self.base_hj is None:
             self.base_hj = self.pre_hj if self.pre_hj is not None and self.pre_hj <= hj else float(hj)
         elif hj < self.base_hj:

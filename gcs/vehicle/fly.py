@@ -30,13 +30,14 @@ import threading
 import time
 from typing import Callable
 
+from gcs.vehicle.battery_check import charge_refusal
 from gcs.vehicle.clock import HOME_TOLERANCE_M, MissionClock
 from gcs.vehicle.drone_watch import DroneWatch
 from gcs.vehicle.fly_commands import begin_mission, disarm, plan_items, return_home, start_drone
 from gcs.vehicle.fly_report import DroneResult, DroneStatus, FlyError, FlyReport
 from gcs.vehicle.link import DEFAULT_CONNECTION, MAVSDK_DEFAULT_TIMEOUT_S, connect
 from gcs.vehicle.sortie_run import DEFAULT_MAX_LATE_S, SortieRun
-from gcs.vehicle.targets import battery_swap_s, mission_targets, sortie_chains
+from gcs.vehicle.targets import battery_swap_s, mission_targets, plan_battery, sortie_chains
 from gcs.vehicle.upload import DEFAULT_TIMEOUT_S
 
 __all__ = [
@@ -96,13 +97,14 @@ def fly_missions(
 
     ``sortie=None`` flies every drone's battery sorties in turn (gcs.vehicle.sortie_run): sortie 1 as above, each
     later one uploaded (verified, within ``upload_timeout_s``) after the previous one landed and started at
-    plan.json's ``start_s`` on the common clock, unless that is more than ``max_late_s`` late.
+    plan.json's ``start_s`` on the common clock, unless that is more than ``max_late_s`` late, and armed only
+    when its vehicle reports the charge the sortie needs (gcs.vehicle.battery_check: the pack was swapped).
     """
     chains = sortie_chains(plan_dir, sortie)
     if sys_ids is not None:
         chains = [c for c in chains if c[0].sys_id in set(sys_ids)]
     targets = [c[0] for c in chains]
-    swap_s = battery_swap_s(plan_dir)
+    swap_s, battery = battery_swap_s(plan_dir), plan_battery(plan_dir)
     halt = threading.Event()  # no later sortie starts once set
     own_link = link is None
     link = link or connect(connection, retry_timeout_s=retry_timeout_s)
@@ -117,11 +119,15 @@ def fly_missions(
             system = systems[chain[0].sys_id]
             watches.append(DroneWatch(system, chain[0], plan_items(system, chain[0])))
             runs.append(SortieRun(system, link, chain, watches[-1], swap_s=swap_s, max_late_s=max_late_s,
-                                  upload_timeout_s=upload_timeout_s, halt=halt))
+                                  upload_timeout_s=upload_timeout_s, halt=halt, battery=battery))
         try:
+            for w in watches:  # --sortie J >= 2: that battery too must have been swapped in
+                if w.target.sortie > 1:
+                    w.error = charge_refusal(w, battery, f"vehicle {w.sys_id} (drone {w.target.uav_id}) sortie "
+                                                         f"{w.target.sortie}", halt)
             # Inside the try: Ctrl-C while the drones are being armed must send those in the air home too.
             _parallel(lambda w: start_drone(systems[w.sys_id], w, link.sdk_timeout, link.retry_timeout_s,
-                                            arm_only=True), [(w,) for w in watches])
+                                            arm_only=True), [(w,) for w in watches if not w.error])
             # The common start: every armed drone's mission together (one that failed its checks stays on the
             # ground; fewer drones in the air cannot bring two of the others closer).
             if stop is None or not stop.is_set():

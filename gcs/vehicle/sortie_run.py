@@ -9,8 +9,10 @@ What ``gcs fly`` does between two sorties of a drone, on that drone's own clock:
    ``start_s`` by more than ``--max-late`` the sortie is not flown (the drone stays on the ground, the report
    names it and the flight is not ok), since the separation the planner checked holds only at the planned times;
 3. sortie j + 1's mission (and fence) is uploaded and verified as ``gcs upload`` does, during the swap;
-4. ``ARM_LEAD_S`` before the start the drone is checked to hold exactly that mission and armed (the plan's
-   swap time is "land, swap, arm"); at the start the mission is started.
+4. ``ARM_LEAD_S`` before the start (the plan's swap time is "land, swap, arm") the vehicle's reported charge is
+   checked against what the sortie needs (gcs.vehicle.battery_check; short: the pack was not swapped, the sortie
+   is not flown and the drone's later ones neither), then it is checked to hold exactly that mission and armed;
+   at the start the mission is started.
 
 A lost link, Ctrl-C, SIGTERM or ``--timeout`` ends the whole flight as for one sortie (gcs.vehicle.fly): the
 drones in the air are sent home, those waiting on the ground are disarmed and fly no later sortie.
@@ -22,6 +24,7 @@ import logging
 import threading
 from dataclasses import dataclass
 
+from gcs.vehicle.battery_check import charge_refusal
 from gcs.vehicle.drone_watch import DroneWatch
 from gcs.vehicle.fly_commands import begin_mission, plan_items, start_drone
 from gcs.vehicle.fly_report import DroneResult
@@ -65,11 +68,12 @@ class SortieRun:
     ``first``; the flight loop calls ``poll`` and reads ``watch`` (the current sortie's telemetry)."""
 
     def __init__(self, system, link, chain, first: DroneWatch, *, swap_s: float, max_late_s: float,
-                 upload_timeout_s: float, halt: threading.Event):
+                 upload_timeout_s: float, halt: threading.Event, battery=None):
         self.system, self.link, self.chain = system, link, list(chain)
         self.watch = first
         self.swap_s, self.max_late_s, self.upload_timeout_s = swap_s, max_late_s, upload_timeout_s
         self.halt = halt
+        self.battery = battery  # gcs.vehicle.battery_check.BatteryNeed: the pack plan.json's sorties assume
         self.done: list[SortieResult] = []
         self.next = 1  # index into chain of the next sortie to fly
         self.stopped: str | None = None  # why the drone's remaining sorties are not flown
@@ -149,6 +153,13 @@ class SortieRun:
             self.halt.wait(0.02)  # the old pack's report after touchdown, if it comes before the arming
         self._switch(old, new)  # from now on the flight loop watches the next sortie (it is on the ground)
         if not new.vclock.wait_until(arm_at, self.halt):
+            return
+        short = charge_refusal(new, self.battery, who, self.halt)
+        if self.halt.is_set():
+            return
+        if short is not None:
+            new.error = short  # the flight loop sees this sortie end on the ground
+            self._stop(short)
             return
         start_drone(self.system, new, self.link.sdk_timeout, self.link.retry_timeout_s, arm_only=True)
         if new.error:

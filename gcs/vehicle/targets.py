@@ -6,7 +6,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["MissionTarget", "mission_targets", "sortie_chains", "whole_flight_s", "battery_swap_s"]
+__all__ = ["MissionTarget", "mission_targets", "sortie_chains", "whole_flight_s", "battery_swap_s", "plan_battery"]
 
 
 @dataclass(frozen=True)
@@ -147,3 +147,10 @@ def battery_swap_s(plan_dir) -> float:
     params = energy.get("params") if isinstance(energy, dict) else None
     value = params.get("battery_swap_s") if isinstance(params, dict) else None
     return float(value) if isinstance(value, (int, float)) else 0.0
+
+
+def plan_battery(plan_dir):
+    """The pack and reserve plan.json's sorties were planned on (gcs.vehicle.battery_check.BatteryNeed), or None."""
+    from gcs.vehicle.battery_check import battery_need
+
+    return battery_need(_plan_json(plan_dir).get("energy"))

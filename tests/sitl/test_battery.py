@@ -95,3 +95,35 @@ def test_failsafe_rtl_at_the_reserve_and_telemetry(tmp_path):
     last = statuses[-1]
     assert last.energy_consumed == round(v.battery.used_j / 100)  # hJ
     assert last.battery_remaining == math.floor(v.battery.remaining * 100)
+
+
+def _swap_run(tmp_path, swap_s: float, arm_at_s: float | None = None):
+    """A vehicle whose pack lost 3 Wh, landed and disarmed at t = 0; stepped for 200 s (armed at ``arm_at_s``)."""
+    model = _model(tmp_path, battery_wh=10.0, reserve_fraction=0.2)
+    v = Vehicle(VehicleConfig(firmware="px4", battery=model, battery_swap_s=swap_s), SimClock(1.0, start_wall_s=0.0))
+    v.battery.used_j = 3.0 * 3600
+    texts, remaining, t = [], [], 0.0
+    while t < 200.0:
+        t += 0.5
+        if arm_at_s is not None and abs(t - arm_at_s) < 1e-9:
+            v.handle(_from_gcs(mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)), t)
+        for m in v.step(t):
+            if m.get_type() == "STATUSTEXT":
+                texts.append((t, m.text))
+            elif m.get_type() == "SYS_STATUS":
+                remaining.append((t, m.battery_remaining))
+    return v, texts, remaining
+
+
+def test_the_pack_is_swapped_after_standing_landed_and_disarmed_for_the_swap_time(tmp_path):
+    v, texts, remaining = _swap_run(tmp_path, swap_s=60.0)
+    assert v.battery.used_j == 0.0
+    when = [t for t, x in texts if x.startswith("battery swapped")]
+    assert len(when) == 1 and 60.0 <= when[0] <= 61.0
+    assert [p for t, p in remaining if t < 60.0] and all(p == 70 for t, p in remaining if t < 60.0)
+    assert (when[0], 100) in remaining  # reported at once, not at the next 1 s tick
+    # a vehicle armed again before the swap time keeps its used pack (nobody swapped it); and inf: never
+    v, texts, _ = _swap_run(tmp_path, swap_s=60.0, arm_at_s=30.0)
+    assert v.battery.used_j == 3.0 * 3600 and not [x for _, x in texts if x.startswith("battery swapped")]
+    v, _, _ = _swap_run(tmp_path, swap_s=math.inf)
+    assert v.battery.used_j == 3.0 * 3600
