@@ -53,10 +53,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Bound", "certified_bound", "emst_edges", "GROUPS", "RHO_LEVELS"]
+__all__ = ["Bound", "certified_bound", "emst_edges", "GROUPS", "RHO_LEVELS", "RHO_LEVELS_MANY"]
 
-#: Distance levels rho_b / r of the coupled LP (denser near 0, where the rate changes fastest).
-RHO_LEVELS = tuple(float((b / 16) ** 2) for b in range(16))
+#: Distance levels rho_b / r of the coupled LP (denser near 0, where the rate changes fastest). Each level's
+#: rate is the one at its near edge, so coarse levels give data away: 16 levels (b / 16)^2 gave 306.3 s at
+#: 50 Mbit (Figure 5, n = 120, seed 0), these 64 give 313.9 s, 128 even ones 315.0 s at 3x the LP time.
+RHO_LEVELS = tuple(float((b / 64) ** 1.5) for b in range(64))
+#: The levels when the sensors' data fall into more than FINE_GROUPS groups (``_groups``).
+RHO_LEVELS_MANY = tuple(float((b / 32) ** 1.5) for b in range(32))
+FINE_GROUPS = 8
+#: The flight-split LP (``flight_s``) runs by default only up to this many data groups: it costs 2-4x the
+#: coupled LP and gained only with equal data (Figure 5, 10-20 Mbit: +0.3-1.5 %).
+FLIGHT_GROUPS = 2
+
+#: Levels t / r of the tour row beyond r (phi still rises there, towards 1); below r it uses RHO_LEVELS.
+BEYOND_R = (1.1, 1.2, 1.35, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0, 6.0)
 
 #: Sensor groups of the LP (``_groups``): sensors with equal data share variables.
 GROUPS = 32
@@ -69,6 +80,10 @@ class Bound:
     trip_s: float  # round trip to within r of the farthest sensor
     work_s: float  # all data at R(H) over k drones
     coupled_s: float  # flying and collecting together (module docstring)
+    flight_s: float = 0.0  # the coupled LP split into flying and waiting, with the tour row (flight_bound)
+    #: NOT a bound on every plan: T of any plan that passes straight over every sensor with data (SHP, SHP+LP,
+    #: PB) is at least this (all data at R(H) plus the Held-Karp loss of one tour through them, over k drones)
+    overflown_s: float = 0.0
 
     @property
     def classic_s(self) -> float:
@@ -76,7 +91,7 @@ class Bound:
 
     @property
     def value(self) -> float:
-        return max(self.trip_s, self.work_s, self.coupled_s)
+        return max(self.trip_s, self.work_s, self.coupled_s, self.flight_s)
 
 
 def emst_edges(points: np.ndarray) -> np.ndarray:
@@ -191,8 +206,10 @@ def _coupled_lp(C: np.ndarray, rates: np.ndarray, rho: np.ndarray, M: np.ndarray
     return max(0.0, float(res.x[0]) * (1 - 1e-7) - 1e-6)
 
 
-def certified_bound(problem) -> Bound:
-    """The ``Bound`` of a ``planner.model.problem.Problem`` (module docstring)."""
+def certified_bound(problem, tour: bool = False) -> Bound:
+    """The ``Bound`` of a ``planner.model.problem.Problem`` (module docstring). ``tour`` adds the Held-Karp
+    tour row to the flight-split LP and fills ``overflown_s`` (about 0.4 s more at n = 120, so not by
+    default: it raised the bound by at most 0.5 s on Figure 5's instances)."""
     p = problem.params
     v = p.speed_mps
     k = problem.k
@@ -213,7 +230,37 @@ def certified_bound(problem) -> Bound:
     edges = emst_edges(np.vstack([problem.depot_xy, problem.sensors_xy[has]]))
     heard = float(np.sum(problem.data_bits)) / ch.best_rate
     coupled = (heard + _gap_mst(edges, r) / v) / k
-    rho = r * np.asarray(RHO_LEVELS)
+    C = problem.data_bits[has] / 1e6
+    groups = len(_groups(C)[0])
+    # the LP grows as groups x levels^2: many data sizes get the coarser grid (either is valid)
+    rho = r * np.asarray(RHO_LEVELS if groups <= FINE_GROUPS else RHO_LEVELS_MANY)
     M = np.array([_gap_mst(edges, x) for x in rho] + [_gap_mst(edges, r)])
-    lp = _coupled_lp(problem.data_bits[has] / 1e6, ch.rate(rho) / 1e6, rho, M, r, k, v)
-    return Bound(trip, work, max(coupled, lp))
+    rates = ch.rate(rho) / 1e6
+    lp = _coupled_lp(C, rates, rho, M, r, k, v)
+    flight, overflown = _flight(problem, C, rates, rho, M, tour) if tour or groups <= FLIGHT_GROUPS else (0, 0)
+    return Bound(trip, work, max(coupled, lp), flight, overflown)
+
+
+def _flight(problem, C: np.ndarray, rates: np.ndarray, rho: np.ndarray, M: np.ndarray,
+            tour: bool) -> tuple[float, float]:
+    """(flight_s, overflown_s) of ``Bound``: the flight-split LP (``planner.model.flight_bound``), with the
+    Held-Karp tour row when ``tour``, and the tour row alone with every sensor passed over (0 without
+    ``tour`` or above ``tour_bound.MAX_NODES`` sensors)."""
+    from planner.model import tour_bound as tb
+    from planner.model.flight_bound import flight_lp
+
+    p, ch, k = problem.params, problem.channel(), problem.k
+    r, v = p.radius, p.speed_mps
+    has = problem.data_bits > 0
+    row, overflown = None, 0.0
+    if tour and int(np.sum(has)) + 1 <= tb.MAX_NODES:
+        levels = np.concatenate([rho[1:], [r], r * np.asarray(BEYOND_R)])
+        phi = 1.0 - ch.rate(np.concatenate([[0.0], levels])) / ch.best_rate
+        weights = np.maximum(0.0, np.diff(phi))  # phi never falls (R does not rise with distance)
+        hk = tb.held_karp(tb.level_costs(problem.depot_xy, problem.sensors_xy[has], levels, weights))
+        edges = np.append(rho, r)
+        spurs = np.array([tb.spur_cost(levels, weights, edges[b], edges[b + 1]) for b in range(len(rho))])
+        row = (levels, weights, hk, spurs)
+        overflown = (float(np.sum(C)) / (ch.best_rate / 1e6) + hk / v) / k
+    Cg, ng = _groups(C)
+    return flight_lp(Cg, ng, rates, rho, r, M, k, v, row), overflown

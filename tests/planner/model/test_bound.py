@@ -52,3 +52,36 @@ def test_spurs_cost_only_the_distance_to_the_next_level_so_heavy_data_is_bounded
     t = solve(p, "SHP+LP", seed=0).completion_time_s
     assert b.coupled_s <= t
     assert t / b.coupled_s < limit
+
+
+@pytest.mark.parametrize("seed,n,k,mbit,mixed", [(5, 14, 2, 50.0, False), (6, 18, 3, 20.0, True),
+                                                 (7, 12, 1, 100.0, False), (8, 16, 2, 5.0, False)])
+def test_flight_split_and_tour_row_are_never_above_any_planners_time(seed, n, k, mbit, mixed):
+    """flight_s (with the Held-Karp tour row) bounds every plan; overflown_s bounds the plans that hover
+    straight above every sensor (SHP, PB, SHP+LP), and the flight split never falls below the coupled LP."""
+    rng = np.random.default_rng(seed)
+    side = 2500.0
+    data = (rng.uniform(0.3, 2.0, n) if mixed else np.ones(n)) * mbit * 1e6
+    p = Problem(rng.uniform(0, side, (n, 2)), data, (side / 2, side / 2), k)
+    b = certified_bound(p, tour=True)
+    assert b.flight_s > 0 and b.overflown_s > 0
+    if not mixed:
+        assert b.flight_s >= certified_bound(p).coupled_s - 1e-6
+    for alg in ("GCS", "FLY", "SHP", "PB", "SHP+LP", "KMEAN"):
+        t = solve(p, alg, seed=seed).completion_time_s
+        assert b.value <= t, alg
+        if alg in ("SHP", "PB", "SHP+LP"):
+            assert b.overflown_s <= t, alg
+
+
+def test_finer_levels_give_less_data_away_with_heavy_data(monkeypatch):
+    """Each level's rate is taken at its near edge: the 64 levels bound a heavy-data field 2 % higher than the
+    16 of issue 14's second session did."""
+    import planner.model.bound as bound_mod
+
+    rng = np.random.default_rng(0)
+    p = Problem(rng.uniform(0, 5000, (120, 2)), 50e6, (2500, 2500), 3)
+    fine = certified_bound(p).value
+    monkeypatch.setattr(bound_mod, "RHO_LEVELS", tuple(float((b / 16) ** 2) for b in range(16)))
+    coarse = certified_bound(p).value
+    assert fine >= 1.015 * coarse
