@@ -38,10 +38,22 @@ linear programme
                              + (M(rho_b) - sum_{c >= b} (rho_{c+1} - rho_c) sum_j (1 - y_jc)) / v   b = 1..B
                       x >= 0, 0 <= y <= 1, y_jB = 1
 
-is a relaxation of every feasible plan (set x to the plan's seconds, y to 0/1 by its closest approach), so its
-optimum never exceeds any feasible T. At b = B it reads k T >= sum of all hearing seconds + M(r) / v, which
+is a relaxation of every feasible plan (set x_jb to the data the plan hears from j at level b divided by
+R(rho_b), at most the seconds it takes, and y to 0/1 by its closest approach), so its optimum never exceeds
+any feasible T. At b = B it reads k T >= sum of all hearing seconds + M(r) / v, which
 alone already couples the two terms. Sensors with equal data share variables (``_groups``), so the LP stays
 small at any n; the Delaunay MST is O(n log n).
+
+**Levels.** Any levels 0 = rho_0 < ... < rho_B = r give a valid LP; each level's rate is the one at its near
+edge, so coarse levels give data away. ``RHO_LEVELS`` has 64 (``RHO_LEVELS_MANY``, 32, when the data fall into
+more than ``FINE_GROUPS`` groups, to keep the LP small).
+
+**Flight split** (``flight_s``, ``planner.model.flight_bound``): the same LP with every drone-second split
+into base flight (ds / v along the walks) and excess, so that data heard in flight needs flight inside the
+discs; it implies every row above. **Tour row** (``certified_bound(tour=True)``, ``planner.model.tour_bound``):
+a Held-Karp bound on the walks' loss integral as one tour through every sensor, with spurs for the sensors
+not passed over; and ``overflown_s``, the same with no spurs, a bound only for plans that hover straight above
+every sensor.
 
 Visit-all problems hover at every sensor for a fixed service time, standing still: k T >= sum of service
 times + MST(depot, sensors) / v.
