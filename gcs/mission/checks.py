@@ -47,6 +47,9 @@ DATA_REL_TOL = 1e-4
 class Failure:
     check: str
     message: str
+    #: what failed within the check, for code that treats failures apart (e.g. the separation check's "pads":
+    #: two pads closer than d_min, and "conflict": two drones in the air too close); None where one kind is all
+    kind: str | None = None
 
     def __str__(self) -> str:
         return f"{self.check}: {self.message}"
@@ -299,14 +302,14 @@ def check_separation(ctx: CheckContext) -> list[Failure]:
             gap = math.dist(a.pad_xy, b.pad_xy)
             if gap < params.d_min_m - POSITION_TOL_M:
                 failures.append(Failure("separation", f"the pads of drones {a.drone} and {b.drone} are {gap:.1f} m "
-                                                      f"apart (d_min {params.d_min_m:g} m)"))
+                                                      f"apart (d_min {params.d_min_m:g} m)", kind="pads"))
     sep = separation([d.trajectory for d in flying], params.d_min_m, params.d_min_vertical_m)
     for c in sep.conflicts:
         a, b = flying[c.a - 1].drone, flying[c.b - 1].drone
         failures.append(Failure("separation", f"drones {a} and {b} are {c.min_horizontal_m:.1f} m apart "
                                               f"horizontally and {c.vertical_m:.1f} m vertically at t = "
                                               f"{c.time_s:.1f} s (d_min {params.d_min_m:g} m, d_min_vertical "
-                                              f"{params.d_min_vertical_m:g} m)"))
+                                              f"{params.d_min_vertical_m:g} m)", kind="conflict"))
     return failures
 
 

@@ -32,7 +32,8 @@ from planner.model.deconflict import hold_at_end, landing_delay, tail
 from planner.model.separation import pair_approach, separation
 from planner.model.trajectory import Phase, Trajectory
 
-__all__ = ["timeline", "timelines", "separate_sorties", "sortie_separation", "sortie_checks"]
+__all__ = ["timeline", "timelines", "separate_sorties", "sortie_separation", "sortie_checks",
+           "failures_on_the_ground"]
 
 #: Longest take-off wait tried (s) before the conflict is left to the check.
 MAX_WAIT_S = 4 * 3600.0
@@ -119,6 +120,12 @@ def sortie_separation(energy_plan, d_min_m: float, d_min_vertical_m: float):
     return separation(timelines(energy_plan), d_min_m, d_min_vertical_m)
 
 
+def failures_on_the_ground(checks) -> tuple:
+    """The check report's failures that sorties do not change: every other check's, and the separation check's
+    pads (``kind`` "pads"); its conflicts in the air are judged again over every sortie."""
+    return tuple(f for f in checks.failures if f.check != "separation" or f.kind == "pads")
+
+
 def sortie_checks(energy_plan, plan, settings, frame, checks):
     """(energy plan with waits, Separation of all sorties, the check report with its separation verdict on the
     drones' flights as sorties instead of the routes flown as one) for gcs plan (gcs.mission.planning)."""
@@ -133,9 +140,9 @@ def sortie_checks(energy_plan, plan, settings, frame, checks):
 
     energy_plan = separate_sorties(energy_plan, rebuild, params.d_min_m, params.d_min_vertical_m, step)
     sep = sortie_separation(energy_plan, params.d_min_m, params.d_min_vertical_m)
-    kept = tuple(f for f in checks.failures if f.check != "separation" or f.message.startswith("the pads"))
+    kept = failures_on_the_ground(checks)
     found = tuple(Failure("separation", f"drones {c.a} and {c.b} are {c.min_horizontal_m:.1f} m apart horizontally "
                                         f"and {c.vertical_m:.1f} m vertically at t = {c.time_s:.1f} s, counting "
                                         f"every battery sortie (d_min {params.d_min_m:g} m, d_min_vertical "
-                                        f"{params.d_min_vertical_m:g} m)") for c in sep.conflicts)
+                                        f"{params.d_min_vertical_m:g} m)", kind="conflict") for c in sep.conflicts)
     return energy_plan, sep, CheckReport(kept + found)

@@ -100,3 +100,27 @@ def test_plan_with_sorties_is_separated_over_every_written_sortie(tmp_path):
     sep = separation(flights, doc["separation"]["d_min_m"], doc["separation"]["d_min_vertical_m"])
     assert sep.ok, sep.conflicts
     assert sep.min_horizontal_m == pytest.approx(doc["separation"]["min_horizontal_m"], abs=0.05)
+
+
+def test_pad_failures_are_told_apart_by_kind_not_by_their_wording():
+    """The sortie check keeps the pads' failures and replaces the conflicts in the air: it reads Failure.kind,
+    which check_separation sets, not the message's first words."""
+    from types import SimpleNamespace
+
+    from gcs.mission.checks import CheckContext, CheckReport, Failure, check_separation
+    from gcs.mission.sortie_separation import failures_on_the_ground
+    from planner.model.trajectory import Trajectory
+
+    def on_pad(x):  # standing on its pad: the ground does not count as a conflict
+        return SimpleNamespace(drone=int(x) + 1, pad_xy=(x, 0.0), trajectory=Trajectory(
+            np.array([0.0]), np.array([10.0]), np.array([[x, 0.0, 0.0]]), np.zeros((1, 3)), np.zeros((1, 3)),
+            np.array([int(Phase.GROUND)])))
+
+    ctx = CheckContext(SimpleNamespace(params=SimpleNamespace(d_min_m=100.0, d_min_vertical_m=10.0)),
+                       SimpleNamespace(flying=lambda: [on_pad(0.0), on_pad(30.0)]))
+    (pads,) = check_separation(ctx)
+    assert pads.kind == "pads" and "30.0 m apart" in pads.message
+    reworded = replace(pads, message="drone pads 1 and 2 too close")  # any wording: still the pads
+    air = Failure("separation", "the pads' drones 1 and 2 are 5.0 m apart", kind="conflict")
+    other = Failure("data", "sensor 3 short")
+    assert failures_on_the_ground(CheckReport((reworded, air, other))) == (reworded, other)
