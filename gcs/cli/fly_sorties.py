@@ -22,15 +22,17 @@ def whole_flight(chain):
 
 
 def sorties_json(d) -> dict:
-    """``sorties`` [{sortie, file, planned_start_s, start_s, late_s, planned_end_s, end_s, predicted_s, measured_s,
-    error_pct, predicted_wh, energy_wh, landed, error}] for a drone whose sorties were flown in turn."""
+    """``sorties`` [{sortie, file, planned_start_s, start_s, late_s, held_s, hold, planned_end_s, end_s, predicted_s,
+    measured_s, error_pct, predicted_wh, energy_wh, landed, error}] for a drone whose sorties were flown in turn
+    (``held_s`` / ``hold``: held on the pad beyond its late start to keep separation, and why)."""
     if not d.sorties:
         return {}
     out = []
     for s in d.sorties:
         f = s.flight
         out.append(dict(sortie=s.sortie, file=s.file, planned_start_s=_r(s.planned_start_s), start_s=_r(s.start_s),
-                        late_s=_r(s.late_s), planned_end_s=_r(s.planned_end_s), end_s=_r(s.end_s),
+                        late_s=_r(s.late_s), held_s=_r(s.held_s), hold=s.hold, planned_end_s=_r(s.planned_end_s),
+                        end_s=_r(s.end_s),
                         predicted_s=None if f is None else f.predicted_s, measured_s=None if f is None else f.measured_s,
                         error_pct=None if f is None or f.error_pct is None else round(f.error_pct, 3),
                         predicted_wh=None if f is None else f.predicted_wh,
@@ -54,6 +56,7 @@ def sortie_lines(drones) -> list[str]:
                 out.append(head + f"not flown: {s.error}")
                 continue
             late = "" if s.late_s is None else f", {s.late_s:+.1f} s late"
+            held = f"; held {s.held_s:.1f} s on its pad for separation: {s.hold}" if s.held_s > 0 else ""
             out.append(head + f"start {_t(s.start_s)} (planned {_t(s.planned_start_s)}{late}), landed {_t(s.end_s)} "
-                       f"(planned {_t(s.planned_end_s)})")
+                       f"(planned {_t(s.planned_end_s)}){held}")
     return out

@@ -32,7 +32,7 @@ from planner.model.deconflict import hold_at_end, landing_delay, tail
 from planner.model.separation import pair_approach, separation
 from planner.model.trajectory import Phase, Trajectory
 
-__all__ = ["timeline", "timelines", "separate_sorties", "sortie_separation", "sortie_checks",
+__all__ = ["timeline", "timeline_at", "timelines", "separate_sorties", "sortie_separation", "sortie_checks",
            "failures_on_the_ground"]
 
 #: Longest take-off wait tried (s) before the conflict is left to the check.
@@ -41,9 +41,14 @@ MAX_WAIT_S = 4 * 3600.0
 
 def timeline(sorties) -> Trajectory | None:
     """One drone's sorties as one trajectory on the common clock, on the ground (Phase.GROUND) between them."""
+    return timeline_at([(s.flight.trajectory, s.start_s) for s in sorties])
+
+
+def timeline_at(flights) -> Trajectory | None:
+    """:func:`timeline` of (trajectory from its own t = 0, start on the common clock) pairs in flying order."""
     parts = []
-    for s in sorties:
-        traj = s.flight.trajectory.delayed(s.start_s)
+    for trajectory, start_s in flights:
+        traj = trajectory.delayed(start_s)
         if parts:
             prev = parts[-1]
             gap = traj.start_s - prev.end_s

@@ -70,6 +70,27 @@ def _parallel(target, args_list, join_s: float = 60.0) -> None:
         t.join(join_s)
 
 
+def _late_recheck(plan_dir, chains):
+    """recheck(runs, uav_id, sortie, earliest_s, latest_s) for a late sortie's separation against the others as
+    they now fly (gcs.mission.sortie_recheck), or None when no drone flies a later sortie or the folder's flights
+    cannot be rebuilt (then a late sortie within --max-late flies unchecked, as the log says)."""
+    if all(len(c) == 1 for c in chains):
+        return None
+    from gcs.mission.sortie_recheck import clear_start, folder_flights
+
+    try:
+        flights = folder_flights(plan_dir)
+    except ValueError as exc:
+        _log.warning("%s; a late sortie's separation is not re-checked", exc)
+        return None
+
+    def recheck(runs, uav_id, sortie, earliest_s, latest_s):
+        starts = {r.chain[0].uav_id: list(r.starts_s) for r in runs}
+        return clear_start(flights, uav_id, sortie, earliest_s, latest_s, starts)
+
+    return recheck
+
+
 def fly_missions(
     plan_dir,
     *,
@@ -105,6 +126,7 @@ def fly_missions(
         chains = [c for c in chains if c[0].sys_id in set(sys_ids)]
     targets = [c[0] for c in chains]
     swap_s, battery = battery_swap_s(plan_dir), plan_battery(plan_dir)
+    recheck = _late_recheck(plan_dir, chains)
     halt = threading.Event()  # no later sortie starts once set
     own_link = link is None
     link = link or connect(connection, retry_timeout_s=retry_timeout_s)
@@ -119,7 +141,8 @@ def fly_missions(
             system = systems[chain[0].sys_id]
             watches.append(DroneWatch(system, chain[0], plan_items(system, chain[0])))
             runs.append(SortieRun(system, link, chain, watches[-1], swap_s=swap_s, max_late_s=max_late_s,
-                                  upload_timeout_s=upload_timeout_s, halt=halt, battery=battery))
+                                  upload_timeout_s=upload_timeout_s, halt=halt, battery=battery,
+                                  recheck=recheck and (lambda *a, _runs=runs: recheck(_runs, *a))))
         try:
             for w in watches:  # --sortie J >= 2: that battery too must have been swapped in
                 if w.target.sortie > 1:

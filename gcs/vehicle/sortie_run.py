@@ -8,6 +8,9 @@ What ``gcs fly`` does between two sorties of a drone, on that drone's own clock:
 2. its next start is ``max(start_s, landed + battery_swap_s)`` (``next_start``); later than plan.json's
    ``start_s`` by more than ``--max-late`` the sortie is not flown (the drone stays on the ground, the report
    names it and the flight is not ok), since the separation the planner checked holds only at the planned times;
+   a start late by less is re-checked against the other drones' flights as they now fly (``recheck``,
+   gcs.mission.sortie_recheck) and, if it loses separation, held on the pad to the first start within
+   ``--max-late`` that keeps it, or not flown;
 3. sortie j + 1's mission (and fence) is uploaded and verified as ``gcs upload`` does, during the swap;
 4. ``ARM_LEAD_S`` before the start (the plan's swap time is "land, swap, arm") the vehicle's reported charge is
    checked against what the sortie needs (gcs.vehicle.battery_check; short: the pack was not swapped, the sortie
@@ -28,7 +31,7 @@ from gcs.vehicle.battery_check import charge_refusal
 from gcs.vehicle.drone_watch import DroneWatch
 from gcs.vehicle.fly_commands import begin_mission, plan_items, start_drone
 from gcs.vehicle.fly_report import DroneResult
-from gcs.vehicle.sortie_clock import next_start
+from gcs.vehicle.sortie_clock import SortieStart, next_start
 from gcs.vehicle.targets import whole_flight_s
 
 __all__ = ["ARM_LEAD_S", "DEFAULT_MAX_LATE_S", "SortieResult", "SortieRun"]
@@ -55,6 +58,8 @@ class SortieResult:
     end_s: float | None  # landed
     flight: DroneResult | None  # the sortie's own result (its mission time, energy, ...), None when not flown
     error: str | None = None
+    held_s: float = 0.0  # seconds it was held on its pad beyond its late start so that it keeps separation
+    hold: str | None = None  # why (the conflict its late start would have had)
 
     @property
     def late_s(self) -> float | None:
@@ -68,12 +73,18 @@ class SortieRun:
     ``first``; the flight loop calls ``poll`` and reads ``watch`` (the current sortie's telemetry)."""
 
     def __init__(self, system, link, chain, first: DroneWatch, *, swap_s: float, max_late_s: float,
-                 upload_timeout_s: float, halt: threading.Event, battery=None):
+                 upload_timeout_s: float, halt: threading.Event, battery=None, recheck=None):
         self.system, self.link, self.chain = system, link, list(chain)
         self.watch = first
         self.swap_s, self.max_late_s, self.upload_timeout_s = swap_s, max_late_s, upload_timeout_s
         self.halt = halt
         self.battery = battery  # gcs.vehicle.battery_check.BatteryNeed: the pack plan.json's sorties assume
+        #: recheck(uav_id, sortie, earliest_s, latest_s) -> gcs.mission.sortie_recheck.LateCheck, or None: a late
+        #: sortie's separation against the other drones as they now fly (None: not re-checked)
+        self.recheck = recheck
+        #: each sortie's start on the common clock as known now: planned, then as decided; None: not flown
+        self.starts_s: list = [t.start_s for t in self.chain]
+        self.holds: dict = {}  # sortie -> (held_s, why)
         self.done: list[SortieResult] = []
         self.next = 1  # index into chain of the next sortie to fly
         self.stopped: str | None = None  # why the drone's remaining sorties are not flown
@@ -90,7 +101,7 @@ class SortieRun:
         if not w.landed and not w.finished():  # landed: not waiting for its battery's last report (see _fly_next)
             return
         if w.lost or w.error or w.energy.failsafe or not w.landed:
-            self.stopped = f"sortie {w.target.sortie} did not end on its pad"
+            self._stop(f"sortie {w.target.sortie} did not end on its pad")
             return
         self._thread = threading.Thread(target=self._fly_next, daemon=True)
         self._thread.start()
@@ -142,6 +153,11 @@ class SortieRun:
                        f"{target.start_s:.1f} s; --max-late {self.max_late_s:g} s): not flown, the plan's separation "
                        "holds only at its times")
             return
+        if when.late_s > 0 and self.recheck is not None:
+            when = self._separated(when, target, who)
+            if when is None:
+                return
+        self.starts_s[self.next] = when.at_s
         try:
             upload_target(self.system, self.link, target, timeout_s=self.upload_timeout_s)
         except UploadError as exc:
@@ -159,16 +175,29 @@ class SortieRun:
             return
         if short is not None:
             new.error = short  # the flight loop sees this sortie end on the ground
-            self._stop(short)
+            self._stop(short, self.next - 1)
             return
         start_drone(self.system, new, self.link.sdk_timeout, self.link.retry_timeout_s, arm_only=True)
         if new.error:
-            self._stop(new.error)
+            self._stop(new.error, self.next - 1)
             return
         if not new.vclock.wait_until(origin + when.at_s, self.halt):
             return  # armed on the ground: the flight loop disarms it
         self.begun_vehicle_s = new.vclock.now()
         begin_mission(self.system, new)
+
+    def _separated(self, when: SortieStart, target, who: str) -> SortieStart | None:
+        """A late start re-checked against the other drones' flights (gcs.mission.sortie_recheck): as it is, held
+        on the pad to the first clear start within --max-late, or None (refused, the reason kept)."""
+        check = self.recheck(target.uav_id, target.sortie, when.at_s, target.start_s + self.max_late_s)
+        if check.start_s is None:
+            self._stop(f"{who} would start {when.late_s:.1f} s late and lose separation: {check.conflict}; no start "
+                       f"within --max-late {self.max_late_s:g} s keeps it: not flown")
+            return None
+        if check.held_s > 0:
+            self.holds[target.sortie] = (check.held_s, check.conflict)
+            _log.info("%s held %.1f s on its pad: %s", who, check.held_s, check.conflict)
+        return SortieStart(check.start_s, check.start_s - target.start_s, True)
 
     def _switch(self, old: DroneWatch, new: DroneWatch) -> None:
         self.done.append(self._flown(old))
@@ -177,22 +206,26 @@ class SortieRun:
         self.next += 1
         old.close()  # before the new sortie's arming and start: its battery and markers would overwrite the old
 
-    def _stop(self, why: str) -> None:
+    def _stop(self, why: str, first: int | None = None) -> None:
+        """The drone's sorties from index ``first`` (default: the next) are not flown, for ``why``."""
         _log.info("%s", why)  # the report and gcs fly's error line say it
         self.stopped = why
+        first = self.next if first is None else first
+        self.starts_s[first:] = [None] * (len(self.starts_s) - first)
 
     # --- results ----------------------------------------------------------------------------------
     def _flown(self, w: DroneWatch) -> SortieResult:
+        held, hold = self.holds.get(w.target.sortie, (0.0, None))
         if w.target.sortie > 1 and not w.commanded:  # uploaded, but the flight ended before its start
             return SortieResult(w.target.sortie, w.target.plan_path.name, w.target.start_s, None, w.target.end_s,
-                                None, None, self.stopped or "not flown (the flight ended before it)")
+                                None, None, self.stopped or "not flown (the flight ended before it)", held, hold)
         r = w.result()
         origin = self.origin_s()
         started = _started_s(w, self.begun_vehicle_s)
         start = None if origin is None or started is None else started - origin
         end = None if start is None or r.landed_s is None else start + r.landed_s
         return SortieResult(w.target.sortie, w.target.plan_path.name, w.target.start_s, start, w.target.end_s, end,
-                            r, r.error)
+                            r, r.error, held, hold)
 
     def results(self) -> tuple[SortieResult, ...]:
         """Every sortie of the drone: those flown, the current one, then those not flown (with the reason)."""

@@ -35,11 +35,11 @@ class _Landed:
     """Sortie 1 after its landing: started at vehicle time 1000 s, landed at 1175 s; the vehicle clock already past
     sortie 2's arming time (measured at a high rate), so nothing waits on a wall clock."""
 
-    def __init__(self, target):
-        self.target, self.markers = target, {"start": 1000.0, "landed": 1175.0}
+    def __init__(self, target, landed_v: float = 1175.0):
+        self.target, self.markers = target, {"start": 1000.0, "landed": landed_v}
         self.vclock = VehicleClock()
         now = time.monotonic()
-        self.vclock.sample(1176.0, wall_s=now - 1.0)
+        self.vclock.sample(landed_v + 1.0, wall_s=now - 1.0)
         self.vclock.sample(1400.0, wall_s=now)
         self.lost = self.error = None
         self.landed, self.energy = True, _Energy()
@@ -59,7 +59,7 @@ class _System:
         return 7
 
 
-def _fly_second(tmp_path, monkeypatch, charge_pct):
+def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, recheck=None):
     """Sortie 2 of drone 1 (vehicle 7) after the swap, the vehicle reporting ``charge_pct``; returns the run and
     what was commanded."""
     commanded = []
@@ -86,8 +86,8 @@ def _fly_second(tmp_path, monkeypatch, charge_pct):
              MissionTarget(1, 7, tmp_path / "uav-1-2.plan", 327.0, predicted_wh=21.123, sortie=2, start_s=298.0,
                            end_s=662.0)]
     run = SortieRun(_System(), type("L", (), {"sdk_timeout": None, "retry_timeout_s": 0.5})(), chain,
-                    _Landed(chain[0]), swap_s=120.0, max_late_s=10.0, upload_timeout_s=1.0, halt=threading.Event(),
-                    battery=NEED)
+                    _Landed(chain[0], landed_v), swap_s=120.0, max_late_s=10.0, upload_timeout_s=1.0,
+                    halt=threading.Event(), battery=NEED, recheck=recheck)
     run.poll()
     run.join(5.0)
     return run, commanded
