@@ -37,7 +37,8 @@ from gcs.vehicle.fly_commands import begin_mission, disarm, plan_items, return_h
 from gcs.vehicle.fly_report import DroneResult, DroneStatus, FlyError, FlyReport
 from gcs.vehicle.link import DEFAULT_CONNECTION, MAVSDK_DEFAULT_TIMEOUT_S, connect
 from gcs.vehicle.sortie_run import DEFAULT_MAX_LATE_S, SortieRun
-from gcs.vehicle.targets import battery_swap_s, mission_targets, plan_battery, sortie_chains
+from gcs.vehicle.targets import (battery_swap_s, folder_changed, folder_seal, mission_targets, plan_battery,
+                                 sortie_chains)
 from gcs.vehicle.upload import DEFAULT_TIMEOUT_S
 
 __all__ = [
@@ -121,6 +122,7 @@ def fly_missions(
     plan.json's ``start_s`` on the common clock, unless that is more than ``max_late_s`` late, and armed only
     when its vehicle reports the charge the sortie needs (gcs.vehicle.battery_check: the pack was swapped).
     """
+    seal = folder_seal(plan_dir)  # the folder as read now: a later sortie is flown only from this one
     chains = sortie_chains(plan_dir, sortie)
     if sys_ids is not None:
         chains = [c for c in chains if c[0].sys_id in set(sys_ids)]
@@ -142,7 +144,8 @@ def fly_missions(
             watches.append(DroneWatch(system, chain[0], plan_items(system, chain[0])))
             runs.append(SortieRun(system, link, chain, watches[-1], swap_s=swap_s, max_late_s=max_late_s,
                                   upload_timeout_s=upload_timeout_s, halt=halt, battery=battery,
-                                  recheck=recheck and (lambda *a, _runs=runs: recheck(_runs, *a))))
+                                  recheck=recheck and (lambda *a, _runs=runs: recheck(_runs, *a)),
+                                  folder_check=lambda: folder_changed(plan_dir, seal)))
         try:
             for w in watches:  # --sortie J >= 2: that battery too must have been swapped in
                 if w.target.sortie > 1:

@@ -11,7 +11,9 @@ What ``gcs fly`` does between two sorties of a drone, on that drone's own clock:
    a start late by less is re-checked against the other drones' flights as they now fly (``recheck``,
    gcs.mission.sortie_recheck) and, if it loses separation, held on the pad to the first start within
    ``--max-late`` that keeps it, or not flown;
-3. sortie j + 1's mission (and fence) is uploaded and verified as ``gcs upload`` does, during the swap;
+3. sortie j + 1's mission (and fence) is uploaded and verified as ``gcs upload`` does, during the swap, once the
+   folder is checked to be the one the flight started with (plan.json's SHA-256 then, every file it lists now:
+   a folder planned again meanwhile would send another plan's sortie; it is not flown);
 4. ``ARM_LEAD_S`` before the start (the plan's swap time is "land, swap, arm") the vehicle's reported charge is
    checked against what the sortie needs (gcs.vehicle.battery_check; short: the pack was not swapped, the sortie
    is not flown and the drone's later ones neither), then it is checked to hold exactly that mission and armed;
@@ -73,7 +75,7 @@ class SortieRun:
     ``first``; the flight loop calls ``poll`` and reads ``watch`` (the current sortie's telemetry)."""
 
     def __init__(self, system, link, chain, first: DroneWatch, *, swap_s: float, max_late_s: float,
-                 upload_timeout_s: float, halt: threading.Event, battery=None, recheck=None):
+                 upload_timeout_s: float, halt: threading.Event, battery=None, recheck=None, folder_check=None):
         self.system, self.link, self.chain = system, link, list(chain)
         self.watch = first
         self.swap_s, self.max_late_s, self.upload_timeout_s = swap_s, max_late_s, upload_timeout_s
@@ -85,6 +87,8 @@ class SortieRun:
         #: each sortie's start on the common clock as known now: planned, then as decided; None: not flown
         self.starts_s: list = [t.start_s for t in self.chain]
         self.holds: dict = {}  # sortie -> (held_s, why)
+        #: folder_check() -> why the plan folder changed since the flight started, or None (gcs.vehicle.targets)
+        self.folder_check = folder_check
         self.done: list[SortieResult] = []
         self.next = 1  # index into chain of the next sortie to fly
         self.stopped: str | None = None  # why the drone's remaining sorties are not flown
@@ -157,6 +161,10 @@ class SortieRun:
             when = self._separated(when, target, who)
             if when is None:
                 return
+        changed = self.folder_check() if self.folder_check is not None else None
+        if changed is not None:
+            self._stop(f"{who}: {changed}: not flown")
+            return
         self.starts_s[self.next] = when.at_s
         try:
             upload_target(self.system, self.link, target, timeout_s=self.upload_timeout_s)

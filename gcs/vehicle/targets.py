@@ -6,7 +6,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["MissionTarget", "mission_targets", "sortie_chains", "whole_flight_s", "battery_swap_s", "plan_battery"]
+__all__ = ["MissionTarget", "mission_targets", "sortie_chains", "whole_flight_s", "battery_swap_s", "plan_battery",
+           "folder_seal", "folder_changed"]
 
 
 @dataclass(frozen=True)
@@ -154,3 +155,32 @@ def plan_battery(plan_dir):
     from gcs.vehicle.battery_check import battery_need
 
     return battery_need(_plan_json(plan_dir).get("energy"))
+
+
+def folder_seal(plan_dir) -> str | None:
+    """The SHA-256 of the folder's plan.json as ``gcs fly`` read it at start-up (None without one)."""
+    from gcs.mission.output import sha256_hex
+
+    try:
+        return sha256_hex((Path(plan_dir) / "plan.json").read_bytes())
+    except OSError:
+        return None
+
+
+def folder_changed(plan_dir, seal: str | None) -> str | None:
+    """Why the folder is no longer the one ``gcs fly`` started with (its plan.json rewritten, or a file it lists
+    edited or missing), or None. ``gcs fly`` reads plan.json once; each later sortie's file is read at its upload,
+    so a folder planned again in between would send a sortie of another plan."""
+    from gcs.mission.output import FolderMismatch, verify_folder
+
+    if seal is None:
+        return None
+    now = folder_seal(plan_dir)
+    if now != seal:
+        return f"{Path(plan_dir) / 'plan.json'} changed since gcs fly started (planned again?)"
+    try:
+        if "files" in _plan_json(plan_dir):
+            verify_folder(plan_dir)
+    except FolderMismatch as exc:
+        return str(exc)
+    return None

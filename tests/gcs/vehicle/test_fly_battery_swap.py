@@ -59,7 +59,7 @@ class _System:
         return 7
 
 
-def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, recheck=None):
+def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, recheck=None, folder_check=None):
     """Sortie 2 of drone 1 (vehicle 7) after the swap, the vehicle reporting ``charge_pct``; returns the run and
     what was commanded."""
     commanded = []
@@ -87,7 +87,7 @@ def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, rec
                            end_s=662.0)]
     run = SortieRun(_System(), type("L", (), {"sdk_timeout": None, "retry_timeout_s": 0.5})(), chain,
                     _Landed(chain[0], landed_v), swap_s=120.0, max_late_s=10.0, upload_timeout_s=1.0,
-                    halt=threading.Event(), battery=NEED, recheck=recheck)
+                    halt=threading.Event(), battery=NEED, recheck=recheck, folder_check=folder_check)
     run.poll()
     run.join(5.0)
     return run, commanded
