@@ -29,7 +29,8 @@ def equip(vehicles, *, plan_dir=None, sensors_csv=None, greedy: bool = False, ad
     field = SensorField(rows, shadowing_db=shadowing_db, seed=seed)
     policy = "greedy" if greedy else "adaptive" if adaptive else "schedule"
     for v in vehicles:
-        schedule = None if plan is None or greedy else plan.for_sys_id(v.sys_id)
+        # --greedy keeps the schedule only to tell a drone's later battery sorties (sitl.item_map), not to follow it
+        schedule = None if plan is None else plan.for_sys_id(v.sys_id)
         pad = plan.pad_of(v.sys_id) if plan else None
         v.payload = Payload(field, v.sys_id, schedule, pad, policy=policy, cap_s=cap_s, coherence_s=coherence_s)
     return field

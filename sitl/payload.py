@@ -112,21 +112,21 @@ class Payload:
                 and self.mission_start_s is not None
             self.field.begin(self.drone, later_sortie=later)
             self._reset_mission() if later else self._reset()
-            if self.schedule is not None and self._mismatch:
+            if self.schedule is not None and self._mismatch and self.base_policy != "greedy":
                 log.warning("drone %d: %s; its payload listens greedily", self.drone, self._mismatch)
                 self._text("payload: mission is not the plan's; greedy")
             if not later:
                 self.mission_start_s = event.time_s
         elif kind == "current":
             self._item_seq = event.seq
-            greedy = self.policy == "greedy" and self.mission_start_s is not None
-            self._phase = (("leg", target[1]) if place in ("wp", "leave", "home") else ("idle", -1) if target
-                           else ("fly", event.seq) if greedy else ("idle", -1))
+            greedy = self.policy == "greedy" and self.mission_start_s is not None  # listens the whole mission
+            self._phase = (("fly", event.seq) if greedy else ("leg", target[1]) if place in ("wp", "leave", "home")
+                           else ("idle", -1))
         elif kind == "reached" and self._phase[0] == "leg" and self.policy == "adaptive" and place in ("wp", "leave"):
             self._pass_leg(self._phase[1], math.inf)  # the leg's end: its decision points are all behind
         if kind == "reached" and place in ("wp", "enter"):
             self._phase, self._arrive_s = ("hover", target[1]), event.time_s
-        elif kind == "reached" and place in ("leave", "enter_leave"):
+        elif kind == "reached" and place in ("leave", "enter_leave") and self.policy != "greedy":
             self._phase = ("idle", -1)  # the next sortie hovers here; this one turns home
         elif kind in ("landed", "mission_home"):
             self._phase = ("idle", -1)

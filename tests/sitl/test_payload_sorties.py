@@ -103,3 +103,35 @@ def test_sensors_are_not_refilled_while_every_drone_is_down_for_a_swap(planned):
     (d,) = run.drones
     assert sum(d.got_bits) == pytest.approx(sum(run.collected_bits()), rel=1e-9)
     assert all(got <= s.data_bits + 1e-6 for s, got in zip(run.field.sensors, d.got_bits))
+
+
+def test_greedy_payloads_tell_a_later_sortie_and_listen_all_through_it(planned, tmp_path):
+    """gcs sitl --greedy keeps the schedule only to tell a later sortie (so its data adds up too), and listens the
+    whole of every sortie, also on the leg from the pad to a later sortie's first waypoint (no leg of the plan)."""
+    import json
+    from types import SimpleNamespace
+
+    from sitl.equip import equip
+    from sitl.flight import Event
+
+    doc = planned.document
+    (tmp_path / "plan.json").write_text(json.dumps(doc))
+    drone = next(i for i, u in enumerate(doc["uavs"], 1) if len(u["sorties"]) == 2)
+    sid = doc["uavs"][drone - 1]["sys_id"]
+    vehicles = [SimpleNamespace(sys_id=u["sys_id"], payload=None) for u in doc["uavs"]]
+    equip(vehicles, plan_dir=tmp_path, greedy=True)
+    payload = next(v.payload for v in vehicles if v.sys_id == sid)
+    assert payload.policy == "greedy" and payload.schedule is not None
+    first, second = (_items(planned.sortie_missions[(drone, j)]) for j in (1, 2))
+    for items, t in ((first, 0.0), (second, 300.0)):
+        payload._map_items(items)
+        payload._on_event(Event("mission_start", t))
+        enter = next((seq for seq, (kind, _) in payload._seq_map.items() if kind == "enter"), None)
+        for it in items:
+            payload._on_event(Event("current", t + 1.0, it.seq))
+            assert payload._phase[0] != "idle", (it.seq, enter)
+    assert payload.mission_start_s == 0.0  # the second sortie went on with the first one's flight
+
+    run, two = _fly(planned, policy="greedy", seed=2, step_s=0.5)
+    assert run.field.flight == 0
+    assert sum(sum(d.got_bits) for d in run.drones) == pytest.approx(sum(run.collected_bits()), rel=1e-9)
