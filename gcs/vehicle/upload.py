@@ -238,7 +238,6 @@ def upload_all(
             discovery_timeout_s = min(timeout_s, DEFAULT_DISCOVERY_TIMEOUT_S)
         systems = link.wait_for([t.sys_id for t in targets], discovery_timeout_s)
         discovery_s = link.elapsed_s() if own_link else time.monotonic() - t0
-        seen = tuple(link.seen_ids())
 
         results: dict[int, UploadResult] = {}
         failures: dict[int, UploadError] = {}
@@ -269,7 +268,9 @@ def upload_all(
             failures=tuple(failures[t.sys_id] for t in targets if t.sys_id in failures),
             discovery_s=discovery_s,
             transfer_s=transfer_s,
-            seen_ids=seen,
+            # every vehicle heard during the command: read after the transfers, since the wanted ids end the
+            # discovery and another vehicle's first heartbeat may come later (on a loaded machine it did)
+            seen_ids=tuple(link.seen_ids()),
         )
     finally:
         if own_link:
