@@ -12,6 +12,7 @@ as its choices.
 - KMEAN: k-means hover points, as many as FHF uses, then the min-max cycle cover (Section 6.2).
 - OPT:   exact optimum over a documented discretisation, small instances only (Section 6.2).
 - SHP+LP: the practitioner's baseline: hover above every sensor, our min-max router, the Section 5 LP.
+- SHP+LP-AP: SHP+LP with GCS's adaptive pieces in the LP (how much of GCS's gain is the discretisation).
 - GCS:   beyond the paper: hover points chosen for time, min-max mTSP routing, the Section 5 LP, iterated.
 """
 
@@ -39,6 +40,7 @@ ALGORITHMS: dict[str, str] = {
     "OPT": "planner.paper.opt:opt",
     "GCS": "planner.gcs.planner:gcs_plan",
     "SHP+LP": "planner.gcs.shp_lp:shp_lp",
+    "SHP+LP-AP": "planner.gcs.shp_lp:shp_lp_ap",
 }
 
 #: The paper's seven, in its order (Section 6.2).

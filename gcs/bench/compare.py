@@ -18,7 +18,7 @@ import numpy as np
 from gcs.bench import paper as bp
 from gcs.bench.sweep import SweepJournal, run_sweep
 
-__all__ = ["DATA_SWEEP_MBIT", "DATA_CSV_COLUMNS", "BASELINE", "CompareResult", "compare_tasks", "run_compare",
+__all__ = ["DATA_SWEEP_MBIT", "DATA_CSV_COLUMNS", "BASELINE", "BASELINE_AP", "CompareResult", "compare_tasks", "run_compare",
            "compare_rows", "baseline_rows", "as_all", "data_csv"]
 
 #: Data sizes (Mbit per sensor) of the data sweep, run on Figure 5's n = 120 setting.
@@ -27,6 +27,10 @@ DATA_SWEEP_MBIT = (1.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 #: The practitioner's baseline GCS is judged against per regime (``planner.gcs.shp_lp``). GCS keeps it as a
 #: candidate, so "never slower" is a property; the margin is the measurement.
 BASELINE = "SHP+LP"
+
+#: SHP+LP on GCS's adaptive pieces (``planner.gcs.shp_lp.shp_lp_ap``): GCS / it and it / SHP+LP split GCS's gain
+#: into the discretisation and the rest. Not a GCS candidate, so both are measurements.
+BASELINE_AP = "SHP+LP-AP"
 
 #: compare_data.csv: the paper bench's columns with the data size in the first.
 DATA_CSV_COLUMNS = ("data_mbit",) + bp.CSV_COLUMNS[1:]

@@ -102,7 +102,8 @@ def compare(seeds, out_dir, figures, values_text, data_sweep, flight, sizes_text
         raise click.BadParameter(f"unknown figure {bad[0]}; choose from 5, 6, 7, 8")
     values = _values(values_text, figs, bp.FIGURES)
     budgeted = f"GCS@{budget_s:g}s" if budget_s is not None else None
-    algorithms = tuple(dict.fromkeys(("FLY", "FHF", bc.BASELINE, DEFAULT_ALGORITHM, "GCS") + ((budgeted,) if budgeted else ())))
+    algorithms = tuple(dict.fromkeys(("FLY", "FHF", bc.BASELINE, bc.BASELINE_AP, DEFAULT_ALGORITHM, "GCS")
+                                     + ((budgeted,) if budgeted else ())))
     jobs = resolve_jobs(jobs, scheduler)
     sweep_mb = _sizes(sizes_text) if data_sweep else ()
     fig_tasks, data_tasks = bc.compare_tasks(seeds, algorithms, figs, sweep_mb, DEFAULT_DATA_MBIT, values)
@@ -120,6 +121,9 @@ def compare(seeds, out_dir, figures, values_text, data_sweep, flight, sizes_text
     per_data = bc.baseline_rows(sweep, key=lambda r: r.figure)
     per_k = bc.baseline_rows([r for r in runs if r.figure == 6], key=lambda r: int(r.x))
     per_fig = bc.baseline_rows(runs, key=lambda r: r.figure)
+    # how much of GCS's gain is the discretisation: SHP+LP re-allocated on GCS's adaptive pieces
+    ap_rows = {"gcs_per_data_mbit": bc.baseline_rows(sweep, key=lambda r: r.figure, baseline=bc.BASELINE_AP),
+               "ap_per_data_mbit": bc.baseline_rows(sweep, key=lambda r: r.figure, algorithm=bc.BASELINE_AP)}
     budget_rows = {} if not budgeted else {
         "per_data_mbit": bc.baseline_rows(sweep, key=lambda r: r.figure, algorithm=budgeted, baseline="GCS"),
         "per_figure": bc.baseline_rows(runs, key=lambda r: r.figure, algorithm=budgeted, baseline="GCS")}
@@ -131,6 +135,7 @@ def compare(seeds, out_dir, figures, values_text, data_sweep, flight, sizes_text
                                "data_sweep": data_rows, "vs_baseline": {"baseline": bc.BASELINE,
                                                                         "per_data_mbit": per_data, "per_k": per_k,
                                                                         "per_figure": per_fig},
+                               "vs_adaptive_pieces": dict(ap_rows, baseline=bc.BASELINE_AP),
                                "time_budget": dict(budget_rows, algorithm=budgeted, time_budget_s=budget_s)
                                if budgeted else None,
                                "flight": flight_rows}, indent=2))
@@ -146,6 +151,13 @@ def compare(seeds, out_dir, figures, values_text, data_sweep, flight, sizes_text
             click.echo(f"\nGCS / {bc.BASELINE} {title}; never slower is a property (it is a GCS candidate), the "
                        "margin is the measurement")
             click.echo(baseline_table(brows, label))
+    for title, brows in ((f"GCS / {bc.BASELINE_AP} (SHP+LP with GCS's adaptive pieces in its LP)",
+                          ap_rows["gcs_per_data_mbit"]),
+                         (f"{bc.BASELINE_AP} / {bc.BASELINE}: what the adaptive pieces alone give",
+                          ap_rows["ap_per_data_mbit"])):
+        if brows:
+            click.echo(f"\n{title}, per data size at n = 120, k = 3 (measurements: neither is a GCS candidate)")
+            click.echo(baseline_table(brows, "Mbit"))
     for title, label, brows in (("per data size at n = 120, k = 3", "Mbit", budget_rows.get("per_data_mbit")),
                                 ("per figure", "figure", budget_rows.get("per_figure"))):
         if brows:

@@ -9,10 +9,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+from planner.model.discretize import AdaptivePieces
 from planner.model.plan import Plan
 
 __all__ = ["Family", "StopSet", "Candidate", "Effort", "DEFAULT_EFFORT", "RHO_LADDER", "SEED_LADDER",
-           "TSPN_LADDER", "REACH_FRAC", "REACH_LADDER", "ALGORITHM1_DRAWS", "FLYING_HOVER_FRAC", "SPARSE_BELOW_S"]
+           "TSPN_LADDER", "REACH_FRAC", "REACH_LADDER", "ALGORITHM1_DRAWS", "FLYING_HOVER_FRAC", "SPARSE_BELOW_S",
+           "PIECES", "PIECES_MIN_GAIN"]
 
 #: Cluster radii tried, as fractions of r (0: a stop above every sensor).
 RHO_LADDER = (0.0, 0.2, 0.5)
@@ -30,6 +32,22 @@ ALGORITHM1_DRAWS = 1  # measured: 3 draws gave no gain on the paper settings
 #: dropped or pulled; the LP re-checks every piece, so this only steers the search.
 REACH_FRAC = 0.8
 REACH_LADDER = (0.8, 0.9)
+
+#: How GCS's final allocation LP cuts the legs (``planner.model.discretize.AdaptivePieces``; FLY, the paper's
+#: baselines and SHP+LP keep the uniform 50 m pieces). Only the final LP (``planner.gcs.planner._balanced``): in
+#: the search's LPs (candidates, shrink, restarts) they cost CPU and changed no choice, and the refinement's
+#: convex steps made shorter steps from them (Figure 5, n = 120, seed 0: at 50 Mbit T 371.5 s with the final
+#: LP alone, 371.5 s with the refinement's too; at 20 Mbit 265.0 s against 267.2 s). ``top`` is 0: keeping
+#: only each piece's best sensors made light data much slower (5 Mbit: 234.5 s against 200.7 s; the pass-through
+#: stops give every sensor a stop, so no sensor keeps its pieces) and the field example no faster.
+PIECES = AdaptivePieces(loss_m=0.5, min_m=2.0, top=0)
+
+#: The adaptive allocation replaces the uniform one only when it is at least this much faster: it re-times
+#: every hover, so where drones meet moves too, and the flight layout (pads, waits, altitude layers,
+#: gcs.mission.deconfliction) may then need layers and a whole re-plan at the top layer. On the bundled
+#: example a 1.0 % gain (1011.1 -> 1001.2 s before the layout) cost two re-plans (CPU 2.8 -> 6.6 s) for a
+#: mission 2.8 % shorter; at 50 Mbit per sensor (Figure 5) the gain is 3-5 %.
+PIECES_MIN_GAIN = 0.02
 
 #: Hover share of the TSPN plan's busiest route below which the middle of the cover ladder is skipped.
 FLYING_HOVER_FRAC = 0.1

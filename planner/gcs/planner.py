@@ -38,7 +38,8 @@ import numpy as np
 
 from planner.gcs.candidates import candidates, starts
 from planner.gcs.clustering import cluster_stops, route_stops, stops_plan
-from planner.gcs.options import DEFAULT_EFFORT, REACH_LADDER, RHO_LADDER, Candidate, Effort, Family
+from planner.gcs.options import (DEFAULT_EFFORT, PIECES, PIECES_MIN_GAIN, REACH_LADDER, RHO_LADDER, Candidate,
+                                 Effort, Family)
 from planner.gcs.refine import closest_m, refine_trajectories, refinement_pays
 from planner.gcs.restarts import restarts
 from planner.gcs.shp_lp import shp_lp
@@ -116,12 +117,19 @@ def _judged(problem: Problem, cands: list[Candidate]) -> list[Candidate]:
 
 def _balanced(problem: Problem, best: Candidate) -> Plan:
     """The final plan: balanced by the LP (no drone hovers longer than needed), unless moving hover time brings
-    two drones closer than d_min (Eq. (3)) where the unbalanced plan kept them apart. FLY stays as FLY gives it."""
+    two drones closer than d_min (Eq. (3)) where the unbalanced plan kept them apart. FLY stays as FLY gives it.
+
+    The LP runs on the uniform pieces and on the adaptive ones (``options.PIECES``); the adaptive answer is
+    kept when it is at least ``PIECES_MIN_GAIN`` faster (``options``: why a small gain is not worth taking)."""
     from planner.paper.allocate import Serve, allocate
 
     if best.family is Family.FLY:
         return best.plan
     balanced = allocate(problem, best.plan, serve=Serve.ANY, cap_hover=False)
+    if PIECES is not None:
+        fine = allocate(problem, best.plan, serve=Serve.ANY, cap_hover=False, fine=PIECES)
+        if fine.completion_time_s < balanced.completion_time_s * (1 - PIECES_MIN_GAIN):
+            balanced = fine
     d_min = problem.params.d_min_m
     if problem.k == 1 or closest_m(problem, balanced) >= d_min or closest_m(problem, best.plan) < d_min:
         return balanced

@@ -5,6 +5,9 @@ the LP does not improve it).
 
 It differs from the paper's SHP (Section 6.2) only in the routing (min-max mTSP instead of ACO + k-cycles) and
 in the LP afterwards, so it isolates what GCS gains from choosing stops and shaping paths.
+
+SHP+LP-AP (``shp_lp_ap``) is the same plan with GCS's adaptive pieces in the LP (``options.PIECES``,
+``planner.model.discretize``): beside GCS / SHP+LP it shows how much of GCS's gain is the discretisation alone.
 """
 
 from __future__ import annotations
@@ -15,12 +18,24 @@ from planner.gcs.clustering import assigned_schedule, cluster_stops, members_of,
 from planner.model.plan import Plan
 from planner.model.problem import Problem
 
-__all__ = ["shp_lp"]
+__all__ = ["shp_lp", "shp_lp_ap"]
 
 
 def shp_lp(problem: Problem, rng: np.random.Generator, time_budget_s: float | None = None) -> Plan:
     """SHP+LP (module docstring). ``time_budget_s`` is accepted for the common signature and not used: the
     router runs its default, seeded effort."""
+    return _shp_lp(problem, rng, None, "SHP+LP")
+
+
+def shp_lp_ap(problem: Problem, rng: np.random.Generator, time_budget_s: float | None = None) -> Plan:
+    """SHP+LP with GCS's adaptive pieces in its LP (module docstring): the same routes as ``shp_lp`` on the
+    same seed."""
+    from planner.gcs.options import PIECES
+
+    return _shp_lp(problem, rng, PIECES, "SHP+LP-AP")
+
+
+def _shp_lp(problem: Problem, rng: np.random.Generator, fine, name: str) -> Plan:
     from dataclasses import replace
 
     from planner.paper.allocate import allocate
@@ -33,5 +48,5 @@ def shp_lp(problem: Problem, rng: np.random.Generator, time_budget_s: float | No
         hover, share = assigned_schedule(problem, stops, assign, problem.channel())
     routes = route_stops(problem, stops, hover, rng)
     members, shares = members_of(assign, len(stops), share)
-    plan = allocate(problem, stops_plan(problem, stops, hover, routes, members, shares))
-    return replace(plan, algorithm="SHP+LP")
+    plan = allocate(problem, stops_plan(problem, stops, hover, routes, members, shares), fine=fine)
+    return replace(plan, algorithm=name)

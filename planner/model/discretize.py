@@ -7,6 +7,25 @@ Each leg of length L is cut into ceil(L / mu_max) equal pieces, so every piece i
 (Eq. (13)/(31)); the ground disc is convex, so that holds exactly when both ends do. Its rate on the piece is
 taken at the piece's farthest point from the sensor, which for a segment is always one of its ends: a rate the
 drone has everywhere on the piece (conservative, and the rule ``planner.model.plan.collected_bits`` re-checks).
+
+Adaptive pieces (``AdaptivePieces``, GCS only; the paper's FLY, its baselines and SHP+LP keep the uniform
+pieces). The far-end rule gives away, on a piece of length L, the difference between the rate the sensor has
+there and the one it is credited with: at most (R(near) - R(far)) L / v bits, near / far the piece's closest /
+farthest ground distance to it. Next to a sensor at H = 50 m the rate falls from 8.1 to 6.8 Mbit/s over the
+first 50 m, so a 50 m piece there gives away a lot; 300 m away it changes by 0.4 Mbit/s over 50 m. The rule:
+start from the uniform pieces and halve a piece while, for the sensor with the best far-end rate on it,
+
+    (R(near) - R(far)) / R(H) * L  >  loss_m      and   L / 2 >= min_m,
+
+i.e. while it gives away more than ``loss_m`` metres of full-rate flight. Equal loss per piece is what
+minimises the total loss for a given number of pieces (the loss of a piece is about R'(d) L^2 / 2, so
+L ~ 1 / sqrt(|R'|)): pieces come out 5-10 m long where the rate is steep (ground distance ~H/2 to 2H) and keep
+the uniform length elsewhere. Halving keeps every adaptive piece inside one uniform piece, and the far-end rate
+of a sub-piece is never below the whole piece's (the farthest point of a sub-segment is no farther), so the
+LP on adaptive pieces is never worse than on the uniform ones: any uniform schedule spread over the halves in
+proportion to their lengths is feasible there. ``top`` (LP size) keeps on each piece only the sensors with the
+``top`` best far-end rates, except sensors that no stop can serve (they keep every piece): see
+``planner.paper.allocate``.
 """
 
 from __future__ import annotations
@@ -17,7 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["DEFAULT_MU_MAX_M", "Pieces", "route_pieces", "piece_sensor_pairs"]
+__all__ = ["DEFAULT_MU_MAX_M", "Pieces", "route_pieces", "piece_sensor_pairs", "AdaptivePieces", "refine_pieces",
+           "best_pairs"]
 
 #: Longest flight piece (m). 50 m is 1 s at the paper's 50 m/s; halving it changes FLY's T by well under 1 %
 #: at the Figure 5 setting (README, "Choices where the paper is vague").
@@ -89,3 +109,96 @@ def piece_sensor_pairs(pieces: Pieces, sensors_xy, radius_m: float, tree: cKDTre
     p, j, far = p[keep], j[keep], far[keep]
     order = np.lexsort((j, p))
     return p[order], j[order], far[order]
+
+
+@dataclass(frozen=True)
+class AdaptivePieces:
+    """The adaptive cut (module docstring): halve a piece while it gives away more than ``loss_m`` metres of
+    full-rate flight and its halves stay at least ``min_m`` long; keep the ``top`` best sensors per piece in the
+    LP (0: all)."""
+
+    loss_m: float = 0.5
+    min_m: float = 3.0
+    top: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("loss_m", "min_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, not {value!r}")
+        if self.top < 0:
+            raise ValueError(f"top must be >= 0, not {self.top!r}")
+
+
+def _segment_dist(a, b, s):
+    """(near, far) ground distance from points s to segments a -> b (rows aligned)."""
+    ab = b - a
+    ll = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", s - a, ab) / np.where(ll > 0, ll, 1.0), 0.0, 1.0)
+    near = np.hypot(*(a + t[:, None] * ab - s).T)
+    far = np.maximum(np.hypot(*(s - a).T), np.hypot(*(s - b).T))
+    return near, far
+
+
+def refine_pieces(pieces: Pieces, sensors_xy, rate, radius_m: float, rule: AdaptivePieces,
+                  nearest: int = 4) -> Pieces:
+    """``pieces`` halved by the adaptive rule (module docstring), in flight order. ``rate(d)`` is the link rate
+    at ground distance d (any unit: only ratios to ``rate(0)`` are used); only ``sensors_xy`` count (a route
+    passes its own sensors' ``rate``), the ``nearest`` ones to each piece's middle."""
+    sensors = np.asarray(sensors_xy, float).reshape(-1, 2)
+    if len(pieces) == 0 or len(sensors) == 0:
+        return pieces
+    tree = cKDTree(sensors)
+    best = float(rate(0.0))
+    kq = min(nearest, len(sensors))
+    leg, start, end = pieces.leg, pieces.start, pieces.end
+    while True:
+        length = np.hypot(*(end - start).T)
+        can = np.flatnonzero(length >= 2 * rule.min_m)
+        if len(can) == 0:
+            break
+        mid = (start[can] + end[can]) / 2
+        _, idx = tree.query(mid, kq)
+        idx = np.asarray(idx).reshape(len(can), kq)
+        a = np.repeat(start[can], kq, axis=0)
+        b = np.repeat(end[can], kq, axis=0)
+        near, far = _segment_dist(a, b, sensors[idx.ravel()])
+        near, far = near.reshape(-1, kq), far.reshape(-1, kq)
+        far_in = np.where(far <= radius_m, far, np.inf)
+        pick = np.argmin(far_in, axis=1)  # the sensor with the best far-end rate: the one the LP leans on
+        rows = np.arange(len(can))
+        f, n = far_in[rows, pick], near[rows, pick]
+        ok = np.isfinite(f)
+        gap = np.zeros(len(can))
+        gap[ok] = (rate(n[ok]) - rate(f[ok])) / best
+        split = np.zeros(len(leg), bool)
+        split[can[gap * length[can] > rule.loss_m]] = True
+        if not split.any():
+            break
+        # each split piece becomes two halves, in place, so the order stays the flight order
+        reps = 1 + split
+        half = (start + end) / 2
+        new_start = np.repeat(start, reps, axis=0)
+        new_end = np.repeat(end, reps, axis=0)
+        pos = np.cumsum(reps) - reps  # where each old piece's first part lands
+        s_idx = pos[split]
+        new_end[s_idx] = half[split]
+        new_start[s_idx + 1] = half[split]
+        leg, start, end = np.repeat(leg, reps), new_start, new_end
+    return Pieces(leg, start, end, np.hypot(*(end - start).T))
+
+
+def best_pairs(p, j, far, top: int, keep_all=None):
+    """The pairs (sorted by piece, then sensor) restricted to each piece's ``top`` smallest far distances (best
+    far-end rates); pairs whose sensor is in the boolean mask ``keep_all`` are always kept."""
+    if top <= 0 or len(p) == 0:
+        return p, j, far
+    order = np.lexsort((far, p))
+    ps = p[order]
+    first = np.searchsorted(ps, ps)  # index of the piece's first pair in the sorted order
+    rank = np.empty(len(p), int)
+    rank[order] = np.arange(len(p)) - first
+    keep = rank < top
+    if keep_all is not None:
+        keep |= keep_all[j]
+    return p[keep], j[keep], far[keep]

@@ -28,6 +28,12 @@ none) and judges nothing, so a caller whose input hover times are not achievable
 computed) can compare the result with whatever it likes; ``allocate`` is the paper's use: if the LP fails or its
 answer is not better than the input plan, the input is returned unchanged and ``settings["allocation"]`` says why.
 
+``fine`` (an ``AdaptivePieces``, GCS's choice; default None, the paper's uniform pieces) cuts the pieces finer
+where a route's own sensors' rates change fast (``planner.model.discretize``), and, with ``cap_hover=False``,
+keeps on each piece only its ``top`` best sensors, except sensors no stop of their route can serve, which keep
+all their pieces: without a hover cap a sensor with a stop is always served, and dropping other sensors' pairs
+only frees the others' pieces, so the restricted LP is feasible whenever the full one is.
+
 A second pass (``balance=True``) keeps T and minimises the total hover time, so drones that are not critical
 do not hover longer than they need to.
 """
@@ -41,7 +47,8 @@ from enum import Enum
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planner.model.discretize import DEFAULT_MU_MAX_M, piece_sensor_pairs, route_pieces
+from planner.model.discretize import (DEFAULT_MU_MAX_M, AdaptivePieces, best_pairs, piece_sensor_pairs, refine_pieces,
+                                      route_pieces)
 from planner.model.plan import Collection, Plan, PlanError, Stop, check_plan, make_plan, make_route
 from planner.model.problem import Problem
 
@@ -127,7 +134,7 @@ def _solve_lp(c, a_ub, b_ub, t_max=None):
 
 
 def allocate(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_MU_MAX_M, serve: Serve | str = Serve.ANY,
-             cap_hover: bool = True, balance: bool = True) -> Plan:
+             cap_hover: bool = True, balance: bool = True, fine: AdaptivePieces | None = None) -> Plan:
     """The plan's routes with hover and fly-collection times re-allocated by the Section 5 LP, or the input plan
     (``settings["allocation"]`` says why) when the LP fails or is not better.
 
@@ -135,7 +142,8 @@ def allocate(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_MU_MAX_M
     never worse than the input. Visit-all problems (fixed service times) are returned unchanged.
     """
     started = time.perf_counter()
-    res = allocate_routes(problem, plan, mu_max_m=mu_max_m, serve=serve, cap_hover=cap_hover, balance=balance)
+    res = allocate_routes(problem, plan, mu_max_m=mu_max_m, serve=serve, cap_hover=cap_hover, balance=balance,
+                          fine=fine)
     reason = res.reason
     if res.ok and res.plan.completion_time_s <= plan.completion_time_s:
         return res.plan
@@ -149,7 +157,8 @@ def allocate(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_MU_MAX_M
 
 
 def allocate_routes(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_MU_MAX_M,
-                    serve: Serve | str = Serve.ANY, cap_hover: bool = True, balance: bool = True) -> Allocation:
+                    serve: Serve | str = Serve.ANY, cap_hover: bool = True, balance: bool = True,
+                    fine: AdaptivePieces | None = None) -> Allocation:
     """The Section 5 LP on the plan's routes (module docstring), not compared with the input plan's T: the
     ``Allocation`` holds the checked LP plan, or the reason there is none."""
     from scipy import sparse
@@ -161,6 +170,9 @@ def allocate_routes(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_M
     started = time.perf_counter()
     base = dict(plan.settings)
     base.update(mu_max_m=mu_max_m, serve=serve.value, cap_hover=cap_hover, input_time_s=plan.completion_time_s)
+    base.pop("pieces", None)
+    if fine is not None:
+        base.update(pieces=f"adaptive loss {fine.loss_m:g} m, min {fine.min_m:g} m, top {fine.top}")
 
     if problem.visit_all:
         return Allocation(None, "visit-all service times are fixed")
@@ -181,6 +193,11 @@ def allocate_routes(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_M
     mine = (owner[sj] < 0) | (owner[sj] == stop_route[sm])  # Eq. (16): only the owner route serves a sensor
     sm, sj, sd = sm[mine], sj[mine], sd[mine]
     s_rate = ch.rate(sd) / _MBIT if len(sd) else np.zeros(0)
+    # with ``fine`` and no hover cap: the sensors no stop serves keep all their pieces (module docstring)
+    flight_only = None
+    if fine is not None and fine.top and not cap_hover:
+        flight_only = np.ones(problem.n, bool)
+        flight_only[sj] = False
 
     # Flight pieces of every route, numbered globally.
     pp, pj, pf = [], [], []
@@ -188,9 +205,14 @@ def allocate_routes(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_M
     offset = 0
     for i, route in enumerate(routes):
         pieces = route_pieces(plan.depot_xy, [s.xy for s in route.stops], mu_max_m)
+        if fine is not None:
+            own = xy[(owner == i) & (problem.data_bits > 0)]
+            pieces = refine_pieces(pieces, own, ch.rate, problem.radius, fine)
         p, j, far = piece_sensor_pairs(pieces, xy, problem.radius, tree)
         keep = (owner[j] < 0) | (owner[j] == i)  # Eq. (16)
         p, j, far = p[keep], j[keep], far[keep]
+        if flight_only is not None:
+            p, j, far = best_pairs(p, j, far, fine.top, flight_only)
         pp.append(p + offset)
         pj.append(j)
         pf.append(far)

@@ -49,3 +49,87 @@ def test_pairs_are_exactly_the_pieces_inside_each_disc(stops, sensors, r):
     t = np.linspace(0, 1, 11)[:, None, None]
     line = pieces.start[p][None] + t * (pieces.end[p] - pieces.start[p])[None]
     assert np.all(np.hypot(*(line - sensors[j][None]).transpose(2, 0, 1)) <= far + 1e-9)
+
+
+# --- adaptive pieces (GCS's final allocation) -------------------------------------------------------------
+
+from planner.model.discretize import AdaptivePieces, best_pairs, refine_pieces  # noqa: E402
+from planner.model.params import Params  # noqa: E402
+from planner.model.channel import Channel  # noqa: E402
+
+_RATE = Channel(Params()).rate  # the paper's default link: H = 50 m
+
+
+def _gap(rate, a, b, s):
+    """(R(near) - R(far)) / R(0) of segment a -> b for sensor s, sampled densely."""
+    t = np.linspace(0, 1, 201)[:, None]
+    d = np.hypot(*(a + t * (b - a) - s).T)
+    return (rate(d.min()) - rate(d.max())) / rate(0.0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(points, st.lists(st.tuples(coords, coords), min_size=1, max_size=8), st.floats(10.0, 200.0),
+       st.floats(0.05, 5.0), st.floats(0.5, 10.0))
+def test_adaptive_pieces_cover_each_leg_exactly_and_nest_in_the_uniform_ones(stops, sensors, mu, loss, min_m):
+    depot = np.array([0.0, 0.0])
+    coarse = route_pieces(depot, stops, mu)
+    rule = AdaptivePieces(loss_m=loss, min_m=min_m, top=0)
+    fine = refine_pieces(coarse, np.asarray(sensors), _RATE, 1000.0, rule)
+    pts = np.vstack([depot, stops, depot])
+    leg_len = np.hypot(*np.diff(pts, axis=0).T)
+    per_leg = np.bincount(fine.leg, weights=fine.length_m, minlength=len(leg_len))
+    assert per_leg == pytest.approx(leg_len, abs=1e-6)
+    assert np.all(fine.length_m <= mu * (1 + 1e-9))
+    for leg in np.unique(fine.leg):
+        idx = np.flatnonzero(fine.leg == leg)
+        assert np.allclose(fine.start[idx[0]], pts[leg])
+        assert np.allclose(fine.end[idx[-1]], pts[leg + 1])
+        assert np.allclose(fine.start[idx[1:]], fine.end[idx[:-1]])
+    # halving: every uniform boundary is an adaptive one, each adaptive piece is a power-of-two fraction of
+    # its uniform piece, and none is cut below min_m (a piece is only halved when it is at least 2 min_m long)
+    for leg in np.unique(coarse.leg):
+        c_len = coarse.length_m[coarse.leg == leg]
+        f_len = fine.length_m[fine.leg == leg]
+        c_pos, f_pos = np.cumsum(c_len), np.cumsum(f_len)
+        tol = 1e-6 * max(1.0, c_pos[-1])
+        assert np.all(np.abs(f_pos[np.searchsorted(f_pos, c_pos - tol)] - c_pos) <= tol)
+        if c_len[0] < 1e-3:
+            continue
+        owner = np.searchsorted(c_pos, f_pos - tol)
+        level = np.log2(c_len[owner] / f_len)
+        assert np.allclose(level, np.round(level), atol=1e-6)
+        assert np.all((f_len >= min_m * (1 - 1e-9)) | (level < 0.5))
+
+
+def test_adaptive_pieces_are_short_next_to_a_sensor_and_uniform_far_from_it():
+    # a 1 km leg out of a stop straight above a sensor, and back
+    sensor = np.array([[0.0, 0.0]])
+    coarse = route_pieces([1000.0, 0.0], [[0.0, 0.0]], 50.0)
+    rule = AdaptivePieces(loss_m=0.5, min_m=2.0)
+    fine = refine_pieces(coarse, sensor, _RATE, 500.0, rule)
+    d = np.hypot(*((fine.start + fine.end) / 2).T)
+    assert fine.length_m[d < 100].max() < 15.0  # the rate falls 8.1 -> 5.1 Mbit/s over the first 100 m
+    assert np.all(fine.length_m[d > 600] == pytest.approx(50.0))  # beyond r: nothing to lose, not cut
+    # the rule holds where it was applied: every piece long enough to halve gives away at most loss_m metres
+    big = np.flatnonzero((fine.length_m >= 2 * rule.min_m) & (np.maximum(
+        np.hypot(*fine.start.T), np.hypot(*fine.end.T)) <= 500.0))
+    for p in big:
+        assert _gap(_RATE, fine.start[p], fine.end[p], sensor[0]) * fine.length_m[p] <= rule.loss_m * 1.01
+
+
+def test_adaptive_pieces_reject_bad_rules():
+    for kw in ({"loss_m": 0.0}, {"min_m": float("nan")}, {"top": -1}):
+        with pytest.raises(ValueError):
+            AdaptivePieces(**kw)
+
+
+def test_best_pairs_keeps_each_pieces_best_sensors_and_the_protected_ones():
+    p = np.array([0, 0, 0, 1, 1])
+    j = np.array([0, 1, 2, 0, 2])
+    far = np.array([30.0, 10.0, 20.0, 5.0, 50.0])
+    bp, bj, bf = best_pairs(p, j, far, 1)
+    assert list(zip(bp, bj)) == [(0, 1), (1, 0)]
+    keep = np.array([False, False, True])
+    bp, bj, bf = best_pairs(p, j, far, 1, keep)
+    assert list(zip(bp, bj)) == [(0, 1), (0, 2), (1, 0), (1, 2)]
+    assert best_pairs(p, j, far, 0)[1].tolist() == j.tolist()

@@ -203,3 +203,24 @@ def test_allocate_routes_says_why_there_is_no_answer():
     assert not res.ok and res.plan is None and "visit-all" in res.reason
     with pytest.raises(ValueError, match="serve must be one of"):
         allocate_routes(p, hover_plan(p, [[0]]), serve="nearest")
+
+
+@pytest.mark.parametrize("data_mbit", [2.0, 50.0])
+def test_adaptive_pieces_never_slower_than_uniform_and_checked(make_problem, data_mbit):
+    # the adaptive pieces nest in the uniform ones, so the LP on them is never worse (discretize's docstring)
+    from planner.model.discretize import AdaptivePieces
+    from planner.paper.allocate import allocate_routes
+
+    p = make_problem(25, k=2, seed=3, side=2000.0, data_mbit=data_mbit)
+    plan = angular_plan(p)
+    uniform = allocate_routes(p, plan, cap_hover=False)
+    fine = allocate_routes(p, plan, cap_hover=False, fine=AdaptivePieces(loss_m=0.5, min_m=2.0, top=0))
+    assert uniform.ok and fine.ok
+    check_plan(p, fine.plan)
+    assert fine.plan.completion_time_s <= uniform.plan.completion_time_s * (1 + 1e-7)
+    assert dict(fine.plan.settings)["pieces"].startswith("adaptive")
+    assert "pieces" not in dict(uniform.plan.settings)
+    pieces = [c for r in fine.plan.routes for c in r.collections]
+    assert min(np.hypot(*(np.subtract(c.end, c.start))) for c in pieces) < 25.0  # actually cut finer
+    if data_mbit == 50.0:  # heavy data: every flight second counts, and the finer pieces pay
+        assert fine.plan.completion_time_s < uniform.plan.completion_time_s * 0.995
