@@ -6,6 +6,9 @@
   tight to pass within 0.9 r of its sensors (``planner.gcs.tspn``), the LP collecting in flight; with one drone
   and light data ~7 % faster than any cover (Figure 6, k = 1).
 
+- with heavy data (the dense candidate hovers on every route), the dense stop set routed on the time each
+  leg loses instead of its length (``planner.gcs.lossroute``).
+
 Which one wins depends on the data per sensor (light data: sparse, the mission is flying; heavy data: dense,
 hovering close is faster), so every candidate is routed and allocated and the fastest kept (``starts``).
 """
@@ -15,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.gcs.crossings import with_crossings
+from planner.gcs.lossroute import heavy, loss_candidate
 from planner.gcs.clustering import assigned_schedule, cluster_stops, members_of, route_stops, stops_plan
 from planner.gcs.options import (ALGORITHM1_DRAWS, FLYING_HOVER_FRAC, RHO_LADDER, SEED_LADDER, TSPN_LADDER,
                                  Candidate, Family, StopSet)
@@ -137,6 +141,9 @@ def candidates(problem: Problem, rng, channel, iters: int) -> list[Candidate]:
     # the dense candidate's routes visit every sensor too: a second order for the TSPN routes, for free
     tspn = tspn_candidates(problem, rng, iters, extra_orders=[sensor_orders(problem, dense.plan)])
     out = [dense, sparse] + tspn
+    if heavy(dense.plan):  # every flight second collects: route on the time legs lose (planner.gcs.lossroute)
+        loss = loss_candidate(problem, rng, iters)
+        out += [loss] if loss is not None else []
     if sparse.time_s < dense.time_s * 1.1 and not flying(tspn):
         for frac in RHO_LADDER:
             if frac > 0:

@@ -13,6 +13,11 @@ Where FLY (Sections 4-5) loses time, and what GCS does instead:
 - time allocation once on fixed routes (Section 5): GCS runs the LP letting any stop within r serve a sensor
   and hover times grow, then shrinks the routes around what the LP needs, re-routes, repairs coverage and
   allocates again while T improves (``planner.gcs.shrink``);
+- pieces of 50 m with the rate at their far end (Section 5): next to a sensor that credits R(50 m) = 6.8 for
+  up to 8.1 Mbit/s; the final allocation LP cuts the legs finer where the rate changes fast
+  (``options.PIECES``, ``planner.model.discretize.AdaptivePieces``), kept when it pays ``PIECES_MIN_GAIN``;
+- routes priced by length: with heavy data a leg's true cost is the time it loses (heard slower than
+  overhead), so the dense stop set is also routed on that cost (``planner.gcs.lossroute``);
 - a path through fixed points: the best plan's waypoints, hover times and TDMA shares are then optimised
   continuously (``planner.gcs.refine``: successive convex approximation with cvxpy, each step judged by the LP)
   when the data is heavy enough for it to pay (``refine.refinement_pays``) or a time budget is given;

@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.gcs.lossroute import heavy, loss_candidate, loss_matrix
+from planner.model.plan import check_plan
+from planner.model.problem import Problem
+
+coords = st.floats(-2000, 2000, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(coords, coords), min_size=2, max_size=8, unique=True))
+def test_loss_matrix_is_symmetric_below_flight_time_and_convex_in_the_leg(stops):
+    xy = np.asarray(stops)
+    p = Problem(xy, 50e6, (0.0, 0.0), 2)
+    cost = loss_matrix(p, xy)
+    v = p.params.speed_mps
+    pts = np.vstack([[0.0, 0.0], xy])
+    length = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+    assert cost == pytest.approx(cost.T)
+    assert np.all(np.diag(cost) == 0)
+    assert np.all(cost >= 0) and np.all(cost <= length / v + 1e-9)  # a leg never loses more than it lasts
+    # the loss of a sensor-to-sensor leg against its length: convex, so halving a leg more than halves it
+    big = length[1:, 1:] > 10.0
+    half = loss_matrix(p, np.vstack([xy[0], xy[0] + [length[1, 2] / 2, 0.0]]))[1, 2]
+    assert 2 * half <= cost[1, 2] + 1e-9
+    assert np.all(cost[1:, 1:][big] > 0)
+
+
+def test_loss_of_a_leg_matches_the_rate_integral():
+    p = Problem([[0.0, 0.0], [400.0, 0.0]], 50e6, (0.0, 0.0), 1)
+    ch, v = p.channel(), p.params.speed_mps
+    x = np.linspace(0, 200, 20001)
+    expect = 2 * np.trapezoid(1 - ch.rate(x) / ch.best_rate, x) / v
+    assert loss_matrix(p, p.sensors_xy)[1, 2] == pytest.approx(expect, rel=1e-4)
+
+
+def test_loss_routed_candidate_is_a_checked_plan_and_heavy_only_with_hovers(make_problem):
+    p = make_problem(30, k=2, seed=1, side=2500.0, data_mbit=50.0)
+    cand = loss_candidate(p, np.random.default_rng(0), 10)
+    assert cand is not None and cand.label == "loss-routed"
+    check_plan(p, cand.plan)
+    assert heavy(cand.plan)  # 50 Mbit over 250 m hops: every route hovers
+    light = make_problem(30, k=2, seed=1, side=2500.0, data_mbit=0.5)
+    assert not heavy(loss_candidate(light, np.random.default_rng(0), 10).plan)
