@@ -19,8 +19,9 @@ start from the uniform pieces and halve a piece while, for the sensor with the b
 
 i.e. while it gives away more than ``loss_m`` metres of full-rate flight. Equal loss per piece is what
 minimises the total loss for a given number of pieces (the loss of a piece is about R'(d) L^2 / 2, so
-L ~ 1 / sqrt(|R'|)): pieces come out 5-10 m long where the rate is steep (ground distance ~H/2 to 2H) and keep
-the uniform length elsewhere. Halving keeps every adaptive piece inside one uniform piece, and the far-end rate
+L ~ 1 / sqrt(|R'|)). With ``GCS``'s rule (0.5 m, 2 m) at the paper's radio, out of a stop above a sensor, the
+pieces come out 12.5 m (0-25 m from it: the rate is flat overhead), 6.25 m (25-150 m, where it is steepest),
+12.5 m (to 250 m), 25 m (to r) and 50 m beyond r. Halving keeps every adaptive piece inside one uniform piece, and the far-end rate
 of a sub-piece is never below the whole piece's (the farthest point of a sub-segment is no farther), so the
 LP on adaptive pieces is never worse than on the uniform ones: any uniform schedule spread over the halves in
 proportion to their lengths is feasible there. ``top`` (LP size) keeps on each piece only the sensors with the
