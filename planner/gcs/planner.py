@@ -131,7 +131,10 @@ def _balanced(problem: Problem, best: Candidate) -> Plan:
     if best.family is Family.FLY:
         return best.plan
     balanced = allocate(problem, best.plan, serve=Serve.ANY, cap_hover=False)
-    if PIECES is not None:
+    # finer pieces shorten hovers only: no route ends before its flight, so with less hover to lose than
+    # PIECES_MIN_GAIN of T (light data, all flight) the adaptive LP is not worth solving
+    floor_s = max((r.flight_time_s for r in balanced.routes), default=0.0)
+    if PIECES is not None and floor_s < balanced.completion_time_s * (1 - PIECES_MIN_GAIN):
         fine = allocate(problem, best.plan, serve=Serve.ANY, cap_hover=False, fine=PIECES)
         if fine.completion_time_s < balanced.completion_time_s * (1 - PIECES_MIN_GAIN):
             balanced = fine
