@@ -126,7 +126,7 @@ def _balanced(problem: Problem, best: Candidate) -> Plan:
 
     The LP runs on the uniform pieces and on the adaptive ones (``options.PIECES``); the adaptive answer is
     kept when it is at least ``PIECES_MIN_GAIN`` faster (``options``: why a small gain is not worth taking)."""
-    from planner.paper.allocate import Serve, allocate
+    from planner.paper.allocate import Serve, allocate, allocate_routes
 
     if best.family is Family.FLY:
         return best.plan
@@ -134,10 +134,15 @@ def _balanced(problem: Problem, best: Candidate) -> Plan:
     # finer pieces shorten hovers only: no route ends before its flight, so with less hover to lose than
     # PIECES_MIN_GAIN of T (light data, all flight) the adaptive LP is not worth solving
     floor_s = max((r.flight_time_s for r in balanced.routes), default=0.0)
-    if PIECES is not None and floor_s < balanced.completion_time_s * (1 - PIECES_MIN_GAIN):
-        fine = allocate(problem, best.plan, serve=Serve.ANY, cap_hover=False, fine=PIECES)
-        if fine.completion_time_s < balanced.completion_time_s * (1 - PIECES_MIN_GAIN):
-            balanced = fine
+    target = balanced.completion_time_s * (1 - PIECES_MIN_GAIN)
+    if PIECES is not None and floor_s < target:
+        # judged without the balance pass (one LP, not two: on the bundled example it is then dropped), and
+        # balanced only when kept
+        trial = allocate_routes(problem, best.plan, serve=Serve.ANY, cap_hover=False, fine=PIECES, balance=False)
+        if trial.ok and trial.plan.completion_time_s < target:
+            fine = allocate(problem, best.plan, serve=Serve.ANY, cap_hover=False, fine=PIECES)
+            if fine.completion_time_s < target:
+                balanced = fine
     d_min = problem.params.d_min_m
     if problem.k == 1 or closest_m(problem, balanced) >= d_min or closest_m(problem, best.plan) < d_min:
         return balanced
