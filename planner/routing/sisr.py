@@ -47,8 +47,13 @@ TOTAL_WEIGHT = 0.02
 T_START = 20.0
 T_END = 0.1
 BLINK = 0.01
-#: Annealing runs a budget is split into (``anneal_restarts``).
-RUNS = 3
+#: Length of one cooling run (``anneal_restarts``) in iterations per stop, and at least ``RUN_MIN``. Measured on
+#: pr226, m = 3 (226 stops), single runs from the local optimum, 16 seeds each: 10,000 iterations ended more
+#: than 1 % above LKH-3 in 10 runs, 20,000 in 2, 40,000 in 7 (a slow cooling settles in a basin at 39570-39640,
+#: +2.9 %, with the three routes' regions assigned differently). So a long budget is better spent on several
+#: runs of about 90 iterations per stop than on a few slow ones.
+RUN_PER_STOP = 90
+RUN_MIN = 2000
 
 
 class _State:
@@ -213,7 +218,8 @@ class _Search:
 def anneal(routes, dist, serv, knn, rng, deadline: float | None = None, iterations: int | None = None,
            polish=None):
     """Anneal from ``routes`` (lists of node ids, depot 0 implicit) until ``deadline`` (perf_counter) or for
-    ``iterations``; returns (best routes, their costs, iterations run). ``knn[v]``: v's nearest nodes (ids).
+    ``iterations``, whichever comes first (at least one of them given): the temperature follows whichever is
+    further along. Returns (best routes, their costs, iterations run). ``knn[v]``: v's nearest nodes (ids).
     ``polish(routes, costs)``, when given, improves the best solution in place at the end."""
     cur = _State.of(routes, [_cost(r, dist, serv) for r in routes], len(dist))
     best, best_costs = [list(r) for r in routes], list(cur.costs)
@@ -222,19 +228,21 @@ def anneal(routes, dist, serv, knn, rng, deadline: float | None = None, iteratio
     s = _Search(dist, serv, knn, ref, rng)
     f_cur = sum(s.f(c) for c in cur.costs)
     start = time.perf_counter()
+    span = None if deadline is None else max(deadline - start, 1e-9)
     edge = max(cur.costs) * len(cur.costs) / max(len(dist) - 1, 1)  # a route's mean edge: the temperature scale
     t0, t1 = T_START * edge, T_END * edge
     it = 0
     while True:
+        frac = 0.0
         if iterations is not None:
             if it >= iterations:
                 break
             frac = it / max(iterations, 1)
-        else:
+        if span is not None:
             now = time.perf_counter()
             if now >= deadline:
                 break
-            frac = (now - start) / max(deadline - start, 1e-9)
+            frac = max(frac, (now - start) / span)
         temp = t0 * (t1 / t0) ** frac
         trial = cur.copy()
         s.recreate(trial, s.ruin(trial))
@@ -258,22 +266,44 @@ def anneal(routes, dist, serv, knn, rng, deadline: float | None = None, iteratio
     return best, [_cost(r, dist, serv) for r in best], it
 
 
+def run_length(n_stops: int) -> int:
+    """Iterations of one cooling run for ``n_stops`` stops (``RUN_PER_STOP``)."""
+    return max(RUN_MIN, RUN_PER_STOP * n_stops)
+
+
 def anneal_restarts(routes, dist, serv, knn, rng, deadline: float | None = None, iterations: int | None = None,
-                    runs: int = RUNS, polish=None):
-    """``runs`` annealing runs one after another, each from the best plan so far with its own share of the
-    clock (``deadline``) or of ``iterations``; hot restarts leave a basin that a single cooling stays in
-    (measured on pr226, m = 3: two runs of one seed end 4 % apart). Returns (routes, costs, iterations)."""
-    best = [list(r) for r in routes]
-    best_costs = [_cost(r, dist, serv) for r in best]
-    total = 0
-    start = time.perf_counter()
-    for run in range(runs):
+                    polish=None, run_iterations: int | None = None):
+    """Cooling runs of ``run_iterations`` (default ``run_length``) one after another until ``deadline``
+    (perf_counter) or for ``iterations`` in all; returns (best routes, costs, iterations).
+
+    Every run but the last starts afresh from ``routes``: a run that ends in a poor basin then costs only
+    its own share, where a chain of runs from the best so far stayed in it (pr226, m = 3: 3 chained runs of
+    10,000 iterations end where their first run ended in 8 of 8 seeds). The last run starts from the best
+    plan and takes what is left. On the clock the run length is fixed in iterations; the last run is the one
+    after which less than 1.5 runs' worth of time (at the rate measured so far) would be left, and it cools
+    by the clock to the deadline; a machine too slow for one full run gets one run cooled by the clock."""
+    start_routes = [list(r) for r in routes]
+    best, best_costs = start_routes, [_cost(r, dist, serv) for r in start_routes]
+    per_run = run_iterations or run_length(len(dist) - 1)
+    if iterations is not None:
+        runs = max(1, round(iterations / per_run))
+        shares = [iterations // runs + (r < iterations % runs) for r in range(runs)]
+    total, run = 0, 0
+    t_start = time.perf_counter()
+    while True:
         if iterations is not None:
-            its, end = iterations // runs + (run < iterations % runs), None
+            its, end = shares[run], None
+            last = run == len(shares) - 1
         else:
-            its, end = None, start + (deadline - start) * (run + 1) / runs
-        got, costs, it = anneal(best, dist, serv, knn, rng, deadline=end, iterations=its, polish=polish)
+            now = time.perf_counter()
+            rate = total / max(now - t_start, 1e-9)
+            last = run > 0 and rate * (deadline - now) < 1.5 * per_run
+            its, end = (None if last else per_run), deadline
+        got, costs, it = anneal(best if last and run else start_routes, dist, serv, knn, rng, deadline=end,
+                                iterations=its, polish=polish)
         total += it
         if plan_key(costs) < plan_key(best_costs):
             best, best_costs = got, costs
-    return best, best_costs, total
+        run += 1
+        if last or (end is not None and time.perf_counter() >= end):
+            return best, best_costs, total

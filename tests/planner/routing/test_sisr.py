@@ -67,3 +67,45 @@ def test_anneal_iterations_repeat_and_never_lose_the_start():
     assert run[0].routes == run[1].routes
     assert sorted(v for r in run[0].routes for v in r) == list(range(60))
     assert run[0].max_cost <= solve_mtsp(xy, depot, np.zeros(60), 3, iterations=0).max_cost + 1e-9
+
+
+def _recorded_runs(monkeypatch):
+    """Patch ``sisr.anneal`` to record each run's start plan and effort around the real one."""
+    import planner.routing.sisr as sisr
+
+    calls, real = [], sisr.anneal
+
+    def spy(routes, *a, **kw):
+        calls.append(([list(r) for r in routes], kw.get("iterations"), kw.get("deadline")))
+        return real(routes, *a, **kw)
+
+    monkeypatch.setattr(sisr, "anneal", spy)
+    return calls
+
+
+def test_restarts_run_afresh_from_the_start_and_last_from_the_best(monkeypatch):
+    _, dist, serv, knn = _instance(7, 30)
+    start = [list(range(1, 16)), list(range(16, 31))]
+    calls = _recorded_runs(monkeypatch)
+    got, costs, it = anneal_restarts(start, dist, serv, knn, np.random.default_rng(1), iterations=1000,
+                                     run_iterations=200)
+    assert it == 1000 and [c[1] for c in calls] == [200] * 5
+    assert all(c[0] == start for c in calls[:-1])  # a poor basin of one run does not seed the next
+    assert calls[-1][0] != start  # the last run refines the best of the fresh ones
+    assert max(costs) <= max(_cost(r, dist, serv) for r in start) + 1e-9
+    assert sorted(v for r in got for v in r) == list(range(1, 31))
+
+
+def test_restarts_on_the_clock_run_fixed_lengths_then_cool_to_the_deadline(monkeypatch):
+    import time
+
+    _, dist, serv, knn = _instance(8, 30)
+    start = [list(range(1, 16)), list(range(16, 31))]
+    calls = _recorded_runs(monkeypatch)
+    deadline = time.perf_counter() + 0.6
+    anneal_restarts(start, dist, serv, knn, np.random.default_rng(2), deadline=deadline, run_iterations=50)
+    # 50 iterations of 30 stops take a few ms: several fixed-length runs, then one without an iteration cap
+    assert len(calls) >= 3
+    assert [c[1] for c in calls[:-1]] == [50] * (len(calls) - 1) and calls[-1][1] is None
+    assert all(c[2] == deadline for c in calls)
+    assert time.perf_counter() < deadline + 0.5
