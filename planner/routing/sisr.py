@@ -165,7 +165,7 @@ class _Search:
         return removed
 
     def recreate(self, st: _State, removed) -> None:
-        rng, dist, serv, f = self.rng, self.dist, self.serv, self.f
+        rng, dist, serv = self.rng, self.dist, self.serv
         nxt, prv, where, costs = st.nxt, st.prv, st.where, st.costs
         pick = rng.random()
         if pick < 0.4:
@@ -176,18 +176,25 @@ class _Search:
             removed.sort(key=lambda v: dist[0][v])
         k = len(costs)
         d0 = dist[0]
+        ref, pw, tw = self.ref, self.p, TOTAL_WEIGHT  # self.f inlined: this loop is most of the run time
+        knn, head, tail = self.knn, st.head, st.tail
         for u in removed:
             du = dist[u]
-            best = {}  # route -> (added time, stop before, stop after); 0 is the depot
+            # per route: the cheapest added time and the stops it goes between (0 is the depot), as lists
+            # indexed by route: the dict of tuples they replace cost a quarter more time at n = 226
+            badd, bpos = [0.0] * k, [(0, 0)] * k
             for r in range(k):
-                a, b = st.head[r], st.tail[r]
+                a, b = head[r], tail[r]
                 if not a:
-                    best[r] = (2.0 * du[0], 0, 0)
+                    badd[r] = 2.0 * du[0]
                     continue
                 add0 = du[0] + du[a] - d0[a]
                 add1 = du[b] + du[0] - dist[b][0]
-                best[r] = (add0, 0, a) if add0 <= add1 else (add1, b, 0)
-            near = self.knn[u]
+                if add0 <= add1:
+                    badd[r], bpos[r] = add0, (0, a)
+                else:
+                    badd[r], bpos[r] = add1, (b, 0)
+            near = knn[u]
             blink = rng.random(len(near)).tolist()
             for v, z in zip(near, blink):
                 r = where[v]
@@ -196,22 +203,23 @@ class _Search:
                 dv = dist[v]
                 p, q = prv[v], nxt[v]
                 add = du[p] + du[v] - dv[p]
-                if add < best[r][0]:
-                    best[r] = (add, p, v)
+                if add < badd[r]:
+                    badd[r], bpos[r] = add, (p, v)
                 add = du[v] + du[q] - dv[q]
-                if add < best[r][0]:
-                    best[r] = (add, v, q)
+                if add < badd[r]:
+                    badd[r], bpos[r] = add, (v, q)
             su = serv[u]
             r_best, d_best = -1, math.inf
-            for r, (add, _, _) in best.items():
-                d = f(costs[r] + add + su) - f(costs[r])
+            for r in range(k):
+                c, cn = costs[r], costs[r] + badd[r] + su
+                d = (ref / pw * (cn / ref) ** pw + tw * cn) - (ref / pw * (c / ref) ** pw + tw * c)
                 if d < d_best:
                     r_best, d_best = r, d
-            add, a, b = best[r_best]
+            a, b = bpos[r_best]
             st.join(r_best, a, u)
             st.join(r_best, u, b)
             st.size[r_best] += 1
-            costs[r_best] += add + su
+            costs[r_best] += badd[r_best] + su
             where[u] = r_best
 
 
