@@ -30,7 +30,10 @@ def _local_search_worker(conn, points, depot, service, k, speed, seed, end_epoch
     seconds = max(0.1, end_epoch_s - time.time())
     sol = solve_mtsp(points, depot, service, k, speed, rng=np.random.default_rng(seed), time_budget_s=seconds,
                      time_matrix=time_matrix, initial_routes=initial, search="ils")
-    conn.send(([list(r) for r in sol.routes], list(sol.costs), sol.iterations))
+    try:
+        conn.send(([list(r) for r in sol.routes], list(sol.costs), sol.iterations))
+    except (BrokenPipeError, OSError):  # the parent stopped waiting (``collect``'s grace): its answer stands
+        pass
     conn.close()
 
 

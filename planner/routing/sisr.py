@@ -27,7 +27,7 @@ import numpy as np
 
 from planner.routing.localsearch import plan_key, route_cost as _cost
 
-__all__ = ["anneal", "anneal_restarts"]
+__all__ = ["anneal", "anneal_restarts", "next_run", "run_length"]
 
 #: Mean number of stops a ruin removes, and the longest string (SISR's c-bar and L-max; 10 in SISR for the
 #: CVRP's short routes). 30 and 30 for the long routes of a min-max plan: pr226 m = 3 (its longest route a
@@ -54,6 +54,10 @@ BLINK = 0.01
 #: runs of about 90 iterations per stop than on a few slow ones.
 RUN_PER_STOP = 90
 RUN_MIN = 2000
+#: The last run on the clock starts from the best plan rather than afresh when less than this share of a run
+#: is left (pr226 m = 3 at load 6, 20 s: a last run of 16,000-20,000 iterations from the best left the
+#: first run's basin in 0 of 2 seeds, afresh in 2 of 2, both then within 1 %).
+TAIL = 0.75
 
 
 class _State:
@@ -279,17 +283,26 @@ def run_length(n_stops: int) -> int:
     return max(RUN_MIN, RUN_PER_STOP * n_stops)
 
 
+def next_run(run: int, left: float, per_run: int) -> tuple[bool, bool]:
+    """On the clock, before run ``run`` (0-based) with about ``left`` iterations' worth of time left: (is it
+    the last run, taking the rest of the clock; does it start afresh rather than from the best plan)."""
+    last = run > 0 and left < 1.5 * per_run
+    return last, not (last and left < TAIL * per_run)
+
+
 def anneal_restarts(routes, dist, serv, knn, rng, deadline: float | None = None, iterations: int | None = None,
                     polish=None, run_iterations: int | None = None):
     """Cooling runs of ``run_iterations`` (default ``run_length``) one after another until ``deadline``
     (perf_counter) or for ``iterations`` in all; returns (best routes, costs, iterations).
 
-    Every run but the last starts afresh from ``routes``: a run that ends in a poor basin then costs only
-    its own share, where a chain of runs from the best so far stayed in it (pr226, m = 3: 3 chained runs of
-    10,000 iterations end where their first run ended in 8 of 8 seeds). The last run starts from the best
-    plan and takes what is left. On the clock the run length is fixed in iterations; the last run is the one
-    after which less than 1.5 runs' worth of time (at the rate measured so far) would be left, and it cools
-    by the clock to the deadline; a machine too slow for one full run gets one run cooled by the clock."""
+    Every run starts afresh from ``routes``, so a run that ends in a poor basin costs only its own share,
+    where a chain of runs from the best so far stayed in it (pr226, m = 3: 3 chained runs of 10,000
+    iterations ended where their first run ended in 8 of 8 seeds). With a fixed effort the ``iterations``
+    are split into equal runs of about ``run_iterations``. On the clock the runs have that fixed length until
+    less than 1.5 runs' worth of time (at the rate measured so far) is left; the last run then cools by the
+    clock to the deadline, afresh when it has at least ``TAIL`` of a run's worth, else from the best plan (a
+    short run from the start would only quench). A machine too slow for one full run gets one run cooled by
+    the clock."""
     start_routes = [list(r) for r in routes]
     best, best_costs = start_routes, [_cost(r, dist, serv) for r in start_routes]
     per_run = run_iterations or run_length(len(dist) - 1)
@@ -300,15 +313,14 @@ def anneal_restarts(routes, dist, serv, knn, rng, deadline: float | None = None,
     t_start = time.perf_counter()
     while True:
         if iterations is not None:
-            its, end = shares[run], None
+            its, end, frm = shares[run], None, start_routes
             last = run == len(shares) - 1
         else:
             now = time.perf_counter()
-            rate = total / max(now - t_start, 1e-9)
-            last = run > 0 and rate * (deadline - now) < 1.5 * per_run
-            its, end = (None if last else per_run), deadline
-        got, costs, it = anneal(best if last and run else start_routes, dist, serv, knn, rng, deadline=end,
-                                iterations=its, polish=polish)
+            left = total / max(now - t_start, 1e-9) * (deadline - now)  # iterations left at the rate so far
+            last, fresh = next_run(run, left, per_run)
+            its, end, frm = (None if last else per_run), deadline, (start_routes if fresh else best)
+        got, costs, it = anneal(frm, dist, serv, knn, rng, deadline=end, iterations=its, polish=polish)
         total += it
         if plan_key(costs) < plan_key(best_costs):
             best, best_costs = got, costs

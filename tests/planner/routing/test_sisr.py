@@ -83,15 +83,14 @@ def _recorded_runs(monkeypatch):
     return calls
 
 
-def test_restarts_run_afresh_from_the_start_and_last_from_the_best(monkeypatch):
+def test_restarts_with_a_fixed_effort_run_equal_shares_afresh_from_the_start(monkeypatch):
     _, dist, serv, knn = _instance(7, 30)
     start = [list(range(1, 16)), list(range(16, 31))]
     calls = _recorded_runs(monkeypatch)
     got, costs, it = anneal_restarts(start, dist, serv, knn, np.random.default_rng(1), iterations=1000,
                                      run_iterations=200)
     assert it == 1000 and [c[1] for c in calls] == [200] * 5
-    assert all(c[0] == start for c in calls[:-1])  # a poor basin of one run does not seed the next
-    assert calls[-1][0] != start  # the last run refines the best of the fresh ones
+    assert all(c[0] == start for c in calls)  # a poor basin of one run does not seed the next
     assert max(costs) <= max(_cost(r, dist, serv) for r in start) + 1e-9
     assert sorted(v for r in got for v in r) == list(range(1, 31))
 
@@ -109,3 +108,13 @@ def test_restarts_on_the_clock_run_fixed_lengths_then_cool_to_the_deadline(monke
     assert [c[1] for c in calls[:-1]] == [50] * (len(calls) - 1) and calls[-1][1] is None
     assert all(c[2] == deadline for c in calls)
     assert time.perf_counter() < deadline + 0.5
+    assert all(c[0] == start for c in calls[:-1])
+
+
+def test_the_clock_ends_on_one_run_that_refines_the_best_only_when_a_tail_is_left():
+    from planner.routing.sisr import TAIL, next_run
+
+    assert next_run(0, 10.0, 1000) == (False, True)  # the first run is a full one, even on a slow machine
+    assert next_run(2, 1600.0, 1000) == (False, True)  # room for more than 1.5 runs: another fixed run
+    assert next_run(2, 1400.0, 1000) == (True, True)  # the last, long enough to start afresh
+    assert next_run(2, (TAIL - 0.1) * 1000, 1000) == (True, False)  # a tail: from the best plan
