@@ -11,6 +11,13 @@ is not flown; the usual cause is a pack that was not swapped.
 
 The reading is the latest the vehicle sent when the sortie is to be armed; one must have come since the
 previous sortie's telemetry was left (the swap happened meanwhile), within ``READING_WAIT_S``.
+
+A fresh pack does not always read 100 %: a voltage-based estimate reads a few points low (PX4 counts a cell
+full at BAT_V_CHARGED, 4.05 V by default, and a pack settles below its charger's 4.2 V), while a plan that fills
+its sortie asks for nearly all of it (99.5 % in the README's example). So a reading short of the need by at most
+``tolerance_pct`` (5 points, and never more than a quarter of the reserve) still flies: the sortie then ends at
+least three quarters of its reserve above empty (15 % of the pack with the default 20 % reserve, PX4's
+BAT_LOW_THR default), while a pack that was not swapped (56 % in the example) is refused.
 """
 
 from __future__ import annotations
@@ -19,10 +26,13 @@ import threading
 import time
 from dataclasses import dataclass
 
-__all__ = ["BatteryNeed", "READING_WAIT_S", "battery_need", "charge_refusal"]
+__all__ = ["BatteryNeed", "READING_WAIT_S", "READING_TOLERANCE_PCT", "battery_need", "charge_refusal"]
 
 #: Wall seconds to wait for a battery reading (BATTERY_STATUS / SYS_STATUS come at 1 Hz or faster).
 READING_WAIT_S = 3.0
+
+#: Percentage points a fresh pack may read below a sortie's need and still fly (module docstring).
+READING_TOLERANCE_PCT = 5.0
 
 
 @dataclass(frozen=True)
@@ -32,6 +42,11 @@ class BatteryNeed:
 
     def needed_pct(self, energy_wh: float) -> float:
         return 100.0 * (self.reserve_fraction + energy_wh / self.battery_wh)
+
+    @property
+    def tolerance_pct(self) -> float:
+        """How far below the need a reading may be (module docstring): 5 points, at most a quarter of the reserve."""
+        return min(READING_TOLERANCE_PCT, 25.0 * self.reserve_fraction)
 
 
 def battery_need(energy: dict | None) -> BatteryNeed | None:
@@ -60,7 +75,7 @@ def charge_refusal(watch, need: BatteryNeed | None, who: str, halt: threading.Ev
     if pct is None:
         return (f"{who}: no battery charge reported (BATTERY_STATUS / SYS_STATUS battery_remaining) within "
                 f"{wait_s:g} s; the sortie needs {needed:.1f} %: not flown")
-    if pct + 1e-9 < needed:
+    if pct + need.tolerance_pct + 1e-9 < needed:
         return (f"{who}: battery at {pct:.0f} %, the sortie needs {needed:.1f} % ({energy_wh:.1f} Wh of the "
                 f"{need.battery_wh:g} Wh pack above its {need.reserve_fraction:.0%} reserve); not flown: was the pack "
                 "swapped?")

@@ -110,6 +110,17 @@ def test_a_sortie_on_a_swapped_pack_is_armed_and_started(tmp_path, monkeypatch):
     assert commanded == ["upload", "arm", "start"] and run.stopped is None
 
 
+def test_a_fresh_pack_that_reads_a_few_points_low_still_flies(tmp_path, monkeypatch):
+    # a voltage-based estimate of a full pack reads below 100 %: within a quarter of the 15 % reserve (3.75
+    # points) of the 99.5 % the sortie needs it flies, a point further it does not
+    assert NEED.tolerance_pct == pytest.approx(3.75)
+    assert BatteryNeed(25.0, 0.2).tolerance_pct == pytest.approx(5.0)
+    run, commanded = _fly_second(tmp_path, monkeypatch, charge_pct=96.0)
+    assert commanded == ["upload", "arm", "start"] and run.stopped is None
+    run, commanded = _fly_second(tmp_path, monkeypatch, charge_pct=95.0)
+    assert commanded == ["upload"] and "battery at 95 %, the sortie needs 99.5 %" in run.stopped
+
+
 def test_a_vehicle_that_reports_no_charge_is_not_trusted_with_the_sortie(tmp_path, monkeypatch):
     run, commanded = _fly_second(tmp_path, monkeypatch, charge_pct=None)
     assert commanded == ["upload"]
