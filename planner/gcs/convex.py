@@ -6,6 +6,8 @@ of CPU (its distributions generate their docstrings at import), a tenth of a who
 example. So while cvxpy is imported, a placeholder module stands in for scipy.stats: its ``entropy`` imports
 the real function when called, and any other attribute loads the real scipy.stats. The placeholder leaves
 ``sys.modules`` as soon as cvxpy's import ends, so every later ``import scipy.stats`` gets the real module.
+cvxpy 1.9.4 no longer imports scipy.stats (its atoms take ``entr`` from scipy.special); there the placeholder is
+simply never asked for anything, and the import is the ordinary one.
 """
 
 from __future__ import annotations
