@@ -17,10 +17,22 @@ import click
 
 __all__ = [
     "POSITIVE", "MAX_SYS_ID", "uavs_option", "sys_id_option", "parse_sys_id_values", "seed_option", "json_option",
-    "parse_pair", "parse_udp_target", "check_latitude_longitude",
+    "parse_pair", "parse_udp_target", "check_latitude_longitude", "NumberRange",
 ]
 
-POSITIVE = click.FloatRange(min=0, min_open=True)
+
+class NumberRange(click.FloatRange):
+    """``click.FloatRange`` that also refuses NaN: click's bounds are comparisons, which NaN passes, so
+    ``--battery-swap-s nan`` would be taken (and never swap). ``inf`` stays where the range allows it."""
+
+    def convert(self, value, param, ctx):
+        number = super().convert(value, param, ctx)
+        if isinstance(number, float) and math.isnan(number):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        return number
+
+
+POSITIVE = NumberRange(min=0, min_open=True)
 #: MAVLink system ids are one byte; 0 is the broadcast id.
 MAX_SYS_ID = 255
 

@@ -9,7 +9,7 @@ import sys
 
 import click
 
-from gcs.cli.options import check_latitude_longitude, parse_udp_target, sys_id_option, uavs_option
+from gcs.cli.options import NumberRange, check_latitude_longitude, parse_udp_target, sys_id_option, uavs_option
 from gcs.cli.sitl_radio import fit_radios, radio_options
 
 __all__ = ["sitl", "parse_home"]
@@ -57,13 +57,13 @@ def _battery_model(airframe, firmware, battery_wh, reserve):
 @click.option("--home", "home_text", metavar="LAT,LON[,ALT]",
               help="Home (take-off point) of every vehicle. Default: each vehicle starts at 47.397742,8.545594 "
                    "and, while landed and disarmed, moves to the home of every mission it is given.")
-@click.option("--speedup", type=click.FloatRange(min=0.001), default=1.0, show_default=True,
+@click.option("--speedup", type=NumberRange(min=0.001), default=1.0, show_default=True,
               help="Simulated seconds per wall-clock second.")
 @click.option("--capacity", type=click.IntRange(1, 65535), default=500, show_default=True,
               help="Mission items a vehicle stores; more get MAV_MISSION_NO_SPACE.")
 @click.option("--firmware", type=click.Choice(["ardupilot", "px4"]), default="ardupilot", show_default=True,
               help="Autopilot the vehicles pretend to be (HEARTBEAT, modes, seq 0 = home on ArduPilot).")
-@click.option("--speed", "speed_mps", type=click.FloatRange(min=0.1), default=None,
+@click.option("--speed", "speed_mps", type=NumberRange(min=0.1), default=None,
               help="Cruise-speed parameter (m/s): the speed until a DO_CHANGE_SPEED and of the RTL return. "
                    "Default: the firmware's (ArduCopter WPNAV_SPEED 10, PX4 MPC_XY_CRUISE 5).")
 @click.option("--connection", "--connect", "targets", multiple=True, metavar="udpout://HOST:PORT", callback=_targets,
@@ -74,16 +74,16 @@ def _battery_model(airframe, firmware, battery_wh, reserve):
 @click.option("--airframe", metavar="TEMPLATE|PATH",
               help="Mission template whose energy block is the simulated airframe and battery. Default: the "
                    "firmware's (ardupilot-copter, px4-multicopter); 'none': no battery simulated.")
-@click.option("--battery-wh", type=click.FloatRange(min=0, min_open=True), metavar="WH",
+@click.option("--battery-wh", type=NumberRange(min=0, min_open=True), metavar="WH",
               help="Battery energy, Wh. Default: the airframe template's energy.battery_wh.")
-@click.option("--reserve", type=click.FloatRange(min=0, max=1, max_open=True), metavar="FRACTION",
+@click.option("--reserve", type=NumberRange(min=0, max=1, max_open=True), metavar="FRACTION",
               help="Failsafe RTL when this fraction is left. Default: the template's energy.reserve_fraction.")
-@click.option("--battery-swap-s", "battery_swap_s", type=click.FloatRange(min=0), default=60.0, show_default=True,
+@click.option("--battery-swap-s", "battery_swap_s", type=NumberRange(min=0), default=60.0, show_default=True,
               metavar="S", help="Simulated seconds a vehicle stands landed and disarmed before its used pack is "
                                 "swapped for a full one (the operator's swap between sorties); inf: never.")
-@click.option("--loss", type=click.FloatRange(0.0, 1.0, max_open=True), default=0.0, show_default=True,
+@click.option("--loss", type=NumberRange(0.0, 1.0, max_open=True), default=0.0, show_default=True,
               help="Telemetry radio: fraction of MAVLink datagrams lost, each way, independently (seeded by --seed).")
-@click.option("--latency-ms", type=click.FloatRange(min=0.0), default=0.0, show_default=True,
+@click.option("--latency-ms", type=NumberRange(min=0.0), default=0.0, show_default=True,
               help="Telemetry radio: one-way delay added to every datagram (ms).")
 @click.option("--baud", type=click.IntRange(min=300), default=None,
               help="Telemetry radio: serial byte rate (bits/s, 10 bits a byte) each way, e.g. 57600 for SiK. "

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from gcs.cli.options import NumberRange
+
 __all__ = ["radio_options", "fit_radios"]
 
 _OPTIONS = (
@@ -19,12 +21,12 @@ _OPTIONS = (
     click.option("--adaptive", "radio_adaptive", is_flag=True,
                  help="Hold (as MAV_CMD_DO_PAUSE_CONTINUE would) where a sensor is behind its schedule, until it "
                       "catches up or --adaptive-cap-s passes; the extra time is reported."),
-    click.option("--adaptive-cap-s", "radio_cap_s", type=click.FloatRange(min=0), default=None, metavar="S",
+    click.option("--adaptive-cap-s", "radio_cap_s", type=NumberRange(min=0), default=None, metavar="S",
                  help="Longest adaptive hold at one place, simulated seconds. Default: 300."),
-    click.option("--coherence-s", "radio_coherence_s", type=click.FloatRange(min=0, min_open=True), metavar="S",
+    click.option("--coherence-s", "radio_coherence_s", type=NumberRange(min=0, min_open=True), metavar="S",
                  help="Fading coherence time, seconds. Default: 0.423/f_D, f_D = speed x 2.4 GHz / c (speed floored "
                       "at 1 m/s): 5.3 ms at 10 m/s."),
-    click.option("--shadowing-db", "radio_shadowing_db", type=click.FloatRange(min=0), default=0.0,
+    click.option("--shadowing-db", "radio_shadowing_db", type=NumberRange(min=0), default=0.0,
                  show_default=True, metavar="SIGMA",
                  help="Log-normal shadowing, dB standard deviation, drawn per sensor per flight (0: the paper's "
                       "model)."),
