@@ -85,7 +85,11 @@ def split_tour(tour_xy, depot_xy, service_s, k: int, speed: float = 1.0, rel_tol
     lo = float(np.max(2 * c.home + np.diff(c.serv)))  # the costliest single-vertex route: a lower bound
     best = _greedy(c, lo)
     if best is None or len(best) > k:
-        hi = c.cost(0, c.m - 1)  # one route for everything: feasible
+        # One route for everything is feasible. Its bound is the largest prefix cost, not c(0, m-1): a stop on
+        # the straight line between the one before it and the depot (a coincident stop, or GCS's crossing
+        # points on a home leg) adds nothing in exact arithmetic, and rounding can put c(0, m-2) one ulp above
+        # c(0, m-1), so the greedy at c(0, m-1) would cut there and return more than k routes.
+        hi = max(c.cost(0, j) for j in range(c.m))
         best = _greedy(c, hi)
         while hi - lo > rel_tol * max(hi, 1e-12):
             mid = 0.5 * (lo + hi)

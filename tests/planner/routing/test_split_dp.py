@@ -44,3 +44,25 @@ def test_one_far_vertex_sets_the_bound():
 def test_empty_tour():
     res = split_tour(np.zeros((0, 2)), [0.0, 0.0], np.zeros(0), 2)
     assert res.cuts == () and res.max_cost == 0.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(m=st.integers(1, 6), k=st.integers(1, 3), seed=st.integers(0, 10_000),
+       frac=st.floats(0.0, 1.0), digits=st.integers(0, 3))
+def test_a_stop_on_the_way_home_never_adds_a_route(m, k, seed, frac, digits):
+    # The last stop lies on the segment from the one before it to the depot (frac 1: the same point, a
+    # coincident sensor): in exact arithmetic it costs nothing, so the split must still use at most k routes.
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(-1000, 1000, (m, 2)).round(digits)
+    xy = np.vstack([xy, xy[-1] * frac])
+    res = split_tour(xy, [0.0, 0.0], np.zeros(len(xy)), k, 10.0)
+    assert 1 <= len(res.cuts) <= k
+    assert [v for r in res.routes(range(len(xy))) for v in r] == list(range(len(xy)))
+
+
+def test_rounding_on_a_collinear_stop_keeps_one_route():
+    # found on a 500-sensor field (gcs plan --uavs 4): c(0, 1) came out one ulp above c(0, 2), the greedy at
+    # c(0, 2) cut there, and k = 1 got two routes ("2 routes for 1 drones")
+    xy = np.array([[-219.851, 949.386], [250.523, 387.246], [121.59908408220859, 187.9618195315358]])
+    res = split_tour(xy, [0.0, 0.0], np.zeros(3), 1, 10.0)
+    assert res.cuts == (0,)
