@@ -6,6 +6,11 @@ number, 1-based), ``data_mbit`` or ``data_bits`` (default: the caller's), ``hove
 case-insensitively; blank lines and lines starting with ``#`` are skipped. Line numbers in messages are the
 file's own (an editor's), so the header is line 1 unless comments precede it.
 
+The separator is the header's: a comma, or, when the header has none, a semicolon or a tab (what a spreadsheet
+set to a decimal-comma locale exports). With a semicolon or tab a number may use a decimal comma (``-45,5``).
+A number is a plain decimal (``-45.5``, ``1e6``): Python's other float spellings (``1_0``, non-ASCII
+digits) are refused, since a user who typed them did not mean the value Python reads.
+
 GeoJSON: a FeatureCollection of Point features (coordinates [lon, lat]) with the same optional properties
 (``id`` may also be the feature's own ``id``). Locations in messages are ``features[i]``, 0-based.
 
@@ -19,6 +24,7 @@ import csv
 import io
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +39,8 @@ LON_NAMES = ("lon", "longitude", "lng")
 _DATA_MBIT = "data_mbit"
 _DATA_BITS = "data_bits"
 _BITS_PER_MBIT = 1e6
+_DECIMAL = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+_DELIMITERS = (",", ";", "\t")
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,9 +95,10 @@ def read_sensors(path) -> SensorSet:
 
 # --------------------------------------------------------------------------------------------------- values
 
-def _number(value, *, file, line, field, strict: bool = False) -> float:
+def _number(value, *, file, line, field, strict: bool = False, decimal_comma: bool = False) -> float:
     """A finite float from a CSV cell or a JSON value, or an error naming where it came from. ``strict``: a
-    JSON number only (GeoJSON coordinates), not a numeric string."""
+    JSON number only (GeoJSON coordinates), not a numeric string. ``decimal_comma``: ``-45,5`` is -45.5 (CSV
+    files separated by semicolons or tabs)."""
     if isinstance(value, bool) or value is None or (strict and not isinstance(value, (int, float))):
         raise GcsInputError(f"expected a number, got {json.dumps(value)}", file=file, line=line, field=field)
     if isinstance(value, (int, float)):
@@ -98,10 +107,13 @@ def _number(value, *, file, line, field, strict: bool = False) -> float:
         s = str(value).strip()
         if not s:
             raise GcsInputError("missing value", file=file, line=line, field=field)
+        plain = s.replace(",", ".", 1) if decimal_comma and s.count(",") == 1 and "." not in s else s
         try:
-            out = float(s)
+            out = float(plain)
         except ValueError:
             raise GcsInputError(f"not a number: {s!r}", file=file, line=line, field=field) from None
+        if math.isfinite(out) and not _DECIMAL.fullmatch(plain):
+            raise GcsInputError(f"not a number: {s!r}", file=file, line=line, field=field)
     if not math.isfinite(out):
         raise GcsInputError(f"not a finite number: {value!r}", file=file, line=line, field=field)
     return out
@@ -161,8 +173,19 @@ def _header_index(header: list[str], names, *, file, what: str):
     return hits[0] if hits else None
 
 
+def _delimiter(text: str) -> str:
+    """The header's separator: a comma, else a semicolon or a tab (the first of them the header holds)."""
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        return next((d for d in _DELIMITERS if d in line), ",")
+    return ","
+
+
 def _read_csv(file: str, text: str) -> SensorSet:
-    rows = csv.reader(io.StringIO(text, newline=""))
+    delimiter = _delimiter(text)
+    rows = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, strict=True)
     header = None
     records = []  # (line number, cells)
     try:
@@ -215,6 +238,9 @@ def _read_csv(file: str, text: str) -> SensorSet:
     i_id = header.index("id") if "id" in header else None
     i_hover = header.index("hover_s") if "hover_s" in header else None
 
+    def num(cell, **where) -> float:
+        return _number(cell, decimal_comma=delimiter != ",", **where)
+
     ids, coords, data, hover, lines = [], [], [], ([] if i_hover is not None else None), []
     for row_no, (line, cells) in enumerate(records, 1):
         if len(cells) != len(header):
@@ -222,8 +248,8 @@ def _read_csv(file: str, text: str) -> SensorSet:
                 f"row has {len(cells)} fields, the header has {len(header)}", file=file, line=line,
                 field=header[min(len(cells), len(header)) - 1] if len(cells) < len(header) else "row",
             )
-        a = _number(cells[i_a], file=file, line=line, field=header[i_a])
-        b = _number(cells[i_b], file=file, line=line, field=header[i_b])
+        a = num(cells[i_a], file=file, line=line, field=header[i_a])
+        b = num(cells[i_b], file=file, line=line, field=header[i_b])
         if geodetic:
             _check_lat_lon(a, b, file=file, line=line, lat_field=header[i_a], lon_field=header[i_b])
         coords.append((a, b))
@@ -234,15 +260,15 @@ def _read_csv(file: str, text: str) -> SensorSet:
                 raise GcsInputError("missing value", file=file, line=line, field="id")
             ids.append(_csv_id(cells[i_id]))
         if i_mbit is not None and cells[i_mbit].strip():
-            mbit = _number(cells[i_mbit], file=file, line=line, field=_DATA_MBIT)
+            mbit = num(cells[i_mbit], file=file, line=line, field=_DATA_MBIT)
             data.append(_non_negative(mbit, "data", file=file, line=line, field=_DATA_MBIT) * _BITS_PER_MBIT)
         elif i_bits is not None and cells[i_bits].strip():
-            bits = _number(cells[i_bits], file=file, line=line, field=_DATA_BITS)
+            bits = num(cells[i_bits], file=file, line=line, field=_DATA_BITS)
             data.append(_non_negative(bits, "data", file=file, line=line, field=_DATA_BITS))
         else:
             data.append(math.nan)  # blank: the caller's default
         if i_hover is not None:
-            h = _number(cells[i_hover], file=file, line=line, field="hover_s")
+            h = num(cells[i_hover], file=file, line=line, field="hover_s")
             hover.append(_non_negative(h, "hover time", file=file, line=line, field="hover_s"))
         lines.append(line)
     if not records:

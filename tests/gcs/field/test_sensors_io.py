@@ -179,3 +179,32 @@ def test_nan_in_geojson_is_refused(tmp_path):
 def test_error_text_shape(tmp_path):
     err = _refused(_csv(tmp_path, "lat,lon\n1,x\n"))
     assert str(err) == f"{tmp_path / 's.csv'}:2: lon: not a number: 'x'"
+
+
+# ------------------------------------------------------------------ separators and number spellings (QA)
+
+@pytest.mark.parametrize("sep", [";", "\t"])
+def test_csv_separated_by_semicolons_or_tabs_with_decimal_commas(tmp_path, sep):
+    # a spreadsheet in a decimal-comma locale exports "lat;lon;data_mbit" rows with "-45,5"
+    text = sep.join(["Lat", "Lon", "data_mbit"]) + "\r\n" + sep.join(["-45,5", "-70,25", "2,5"]) + "\r\n" \
+        + sep.join(["-45.51", "-70.2", "3"]) + "\r\n"
+    s = read_sensors(_csv(tmp_path, text))
+    np.testing.assert_allclose(s.coords, [[-45.5, -70.25], [-45.51, -70.2]])
+    np.testing.assert_allclose(s.data_bits, [2.5e6, 3e6])
+
+
+def test_comma_separated_file_keeps_refusing_a_decimal_comma(tmp_path):
+    err = _refused(_csv(tmp_path, 'lat,lon\n"-45,5",-70.2\n'))
+    assert (err.line, err.field) == (2, "lat") and "not a number" in err.message
+
+
+@pytest.mark.parametrize("cell", ["1_0", "\u0661", "\uff11", "1.2.3", "0x10"])
+def test_numbers_python_reads_but_a_user_did_not_write_are_refused(tmp_path, cell):
+    # float("1_0") is 10 and float("\u0661") (an Arabic-Indic one) is 1: both used to plan silently
+    err = _refused(_csv(tmp_path, f"lat,lon\n{cell},1\n"))
+    assert (err.line, err.field) == (2, "lat") and "not a number" in err.message
+
+
+def test_unterminated_quote_is_named_as_such(tmp_path):
+    err = _refused(_csv(tmp_path, 'lat,lon\n1,1\n"2,2\n3,3\n'))
+    assert err.line is not None and "malformed CSV" in err.message
