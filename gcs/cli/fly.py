@@ -113,8 +113,9 @@ def fly(plan_dir, connection, sys_ids, timeout_s, discovery_timeout_s, retry_tim
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 
-    uavs = [dict(id=d.uav_id, sys_id=d.sys_id, predicted_s=d.predicted_s, measured_s=d.measured_s,
-                 error_pct=None if d.error_pct is None else round(d.error_pct, 3), landed_s=d.landed_s,
+    # vehicle-clock times to the millisecond (time_boot_ms): a difference of two such stamps is not a float's noise
+    uavs = [dict(id=d.uav_id, sys_id=d.sys_id, predicted_s=d.predicted_s, measured_s=_ms(d.measured_s),
+                 error_pct=None if d.error_pct is None else round(d.error_pct, 3), landed_s=_ms(d.landed_s),
                  distance_m=round(d.distance_m, 1), returned=d.returned, landed=d.landed, error=d.error,
                  fence_breach=d.fence_breach, **energy_json(d), **sorties_json(d))
             for d in report.drones]
@@ -154,3 +155,7 @@ def fly(plan_dir, connection, sys_ids, timeout_s, discovery_timeout_s, retry_tim
                    "the mission was not completed", err=True)
     if not report.ok or failsafes:
         sys.exit(EXIT_VEHICLE)
+
+
+def _ms(value):
+    return None if value is None else round(value, 3)

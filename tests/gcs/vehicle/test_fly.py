@@ -156,6 +156,8 @@ def test_fly_cli_json_reports_every_drone_of_a_shared_link(tmp_path):
         for u in doc["uavs"]:
             assert set(u) >= {"id", "sys_id", "predicted_s", "measured_s"}
             assert u["measured_s"] == pytest.approx(predicted[u["id"]], rel=1e-3)
+            # vehicle-clock stamps are milliseconds: no float noise such as 265.29499999999996 in the document
+            assert round(u["measured_s"], 3) == u["measured_s"] and round(u["landed_s"], 3) == u["landed_s"]
 
 
 def test_stop_commands_return_to_launch_and_reports_interrupted(tmp_path):
