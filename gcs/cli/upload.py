@@ -11,7 +11,7 @@ from gcs.cli.options import json_option, sys_id_option
 from gcs.errors import EXIT_INPUT, EXIT_VEHICLE
 from gcs.errors import exit_with as _fail
 from gcs.vehicle.link import DEFAULT_CONNECTION
-from gcs.vehicle.transfer import DEFAULT_RETRY_TIMEOUT_S
+from gcs.vehicle.transfer import DEFAULT_LINK_TIMEOUT_S, DEFAULT_RETRY_TIMEOUT_S
 from gcs.vehicle.upload import DEFAULT_TIMEOUT_S
 
 _POSITIVE = click.FloatRange(min=0, min_open=True)
@@ -34,12 +34,16 @@ _POSITIVE = click.FloatRange(min=0, min_open=True)
               help="Longest MAVSDK per-message retry timeout of the verifying download (the spec's 250 ms item "
                    "retry); it is shortened to 3 round trips measured during the upload, never lengthened: "
                    "raise it on slow, high-latency links.")
-@click.option("--force", is_flag=True, help="Replace the mission even of a vehicle that is armed and flying.")
+@click.option("--link-timeout", "link_timeout_s", type=_POSITIVE, default=DEFAULT_LINK_TIMEOUT_S, show_default=True,
+              help="A vehicle that sends nothing (no heartbeat, position or landed state) for this many seconds "
+                   "has gone: its upload ends at once, saying so.")
+@click.option("--force", is_flag=True, help="Replace the mission even of a vehicle that is armed and flying, or "
+                                            "that runs another firmware than the plan was made for.")
 @click.option("--sortie", type=click.IntRange(min=1), default=1, show_default=True, metavar="J",
               help="Which battery's mission: sortie J of each drone (uav-<i>-<J>.plan for J >= 2).")
 @json_option("Print the results as JSON on stdout.")
-def upload(plan_dir, sys_ids, all_, connection, timeout_s, discovery_timeout_s, retry_timeout_s, force, sortie,
-           as_json):
+def upload(plan_dir, sys_ids, all_, connection, timeout_s, discovery_timeout_s, retry_timeout_s, link_timeout_s,
+           force, sortie, as_json):
     """Upload the missions in PLAN_DIR (default mission/) and verify each by downloading it back."""
     from gcs.vehicle.live_status import LiveLines, bar
     from gcs.vehicle.upload import mission_targets, upload_all
@@ -69,7 +73,7 @@ def upload(plan_dir, sys_ids, all_, connection, timeout_s, discovery_timeout_s, 
     try:
         summary = upload_all(plan_dir, connection=connection, sys_ids=wanted, timeout_s=timeout_s, force=force,
                              progress=progress, retry_timeout_s=retry_timeout_s,
-                             discovery_timeout_s=discovery_timeout_s, sortie=sortie)
+                             discovery_timeout_s=discovery_timeout_s, sortie=sortie, link_timeout_s=link_timeout_s)
     except ValueError as exc:
         _fail(str(exc), EXIT_INPUT)
     except VehicleError as exc:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from gcs.mission.geofence import FencePolygon, fence_items, read_geofence
 from gcs.vehicle.link import VehicleError
-from gcs.vehicle.transfer import DEFAULT_RETRY_TIMEOUT_S, FENCE, TransferError, send_verified
+from gcs.vehicle.transfer import DEFAULT_LINK_TIMEOUT_S, DEFAULT_RETRY_TIMEOUT_S, FENCE, TransferError, send_verified
 
 __all__ = ["FenceError", "plan_fence", "upload_fence", "fence_mission_items"]
 
@@ -50,10 +50,12 @@ def fence_mission_items(polygons) -> list:
 
 
 def upload_fence(system, polygons, *, timeout_s: float = 60.0, sdk_timeout=None,
-                 download_wait_s: float = DEFAULT_RETRY_TIMEOUT_S) -> int:
+                 download_wait_s: float = DEFAULT_RETRY_TIMEOUT_S, silent_s=None,
+                 link_timeout_s: float = DEFAULT_LINK_TIMEOUT_S) -> int:
     """Upload ``polygons`` to one MAVSDK ``System`` and verify them by download, repeating whole transfers
     within ``timeout_s``; returns the vertex count. Raises ``FenceError`` (one line, naming the vehicle).
-    ``sdk_timeout`` is ``Link.sdk_timeout`` (None: MAVSDK's timeout stays as it is)."""
+    ``sdk_timeout`` is ``Link.sdk_timeout`` (None: MAVSDK's timeout stays as it is); ``silent_s`` and
+    ``link_timeout_s`` end it when the vehicle goes silent (``send_verified``)."""
     from mavsdk.plugins.mission_raw import MissionRaw
 
     sys_id = system.get_system_id()
@@ -64,7 +66,7 @@ def upload_fence(system, polygons, *, timeout_s: float = 60.0, sdk_timeout=None,
     try:
         send_verified(system, mission, items, kind=FENCE, sys_id=sys_id, timeout_s=timeout_s, home_at_seq0=False,
                       sdk_timeout=sdk_timeout or (lambda _s: contextlib.nullcontext()),
-                      download_wait_s=download_wait_s)
+                      download_wait_s=download_wait_s, silent_s=silent_s, link_timeout_s=link_timeout_s)
     except TransferError as exc:
         raise FenceError(f"vehicle {sys_id}: fence: {exc}") from None
     finally:

@@ -136,6 +136,8 @@ class VehicleState:
         self.relative_alt_m: float | None = None
         self.landed_state: int | None = None
         self.first_heartbeat_s: float | None = None  # time.monotonic() of the first HEARTBEAT heard
+        # time.monotonic() the vehicle was last heard (it was heard at discovery, just before this watch began)
+        self.last_heard_s = time.monotonic()
         self._changed = threading.Condition()
         self._plugin = MavlinkDirect(system)
         self._subs = [self._plugin.subscribe_message(name, self._on_message)
@@ -146,6 +148,7 @@ class VehicleState:
         if f is None:
             return
         with self._changed:
+            self.last_heard_s = time.monotonic()
             if message.message_name == "HEARTBEAT":
                 if self.first_heartbeat_s is None:
                     self.first_heartbeat_s = time.monotonic()
@@ -179,6 +182,10 @@ class VehicleState:
             while self.armed is None and self._changed.wait(max(0.0, deadline - time.monotonic())):
                 pass
             return self.armed is not False
+
+    def silent_s(self) -> float:
+        """Seconds since the vehicle last sent a HEARTBEAT, GLOBAL_POSITION_INT or EXTENDED_SYS_STATE."""
+        return time.monotonic() - self.last_heard_s
 
     def close(self) -> None:
         for handle in self._subs:

@@ -41,14 +41,21 @@ from typing import Callable
 from gcs.vehicle.link import VehicleError, message_fields
 from gcs.vehicle.transfer_watch import ACK_WAIT_S, UploadWatch, wait_call
 
-__all__ = ["DEFAULT_RETRY_TIMEOUT_S", "ITEM_FIELDS", "UPLOAD_WAIT_S", "MISSION", "FENCE", "Kind", "TransferError", "Transfer",
-           "first_difference", "send_verified", "download_items", "wait_call", "mission_result_name", "ACK_WAIT_S"]
+__all__ = ["DEFAULT_RETRY_TIMEOUT_S", "DEFAULT_LINK_TIMEOUT_S", "ITEM_FIELDS", "UPLOAD_WAIT_S", "MISSION", "FENCE",
+           "Kind", "TransferError", "Transfer", "first_difference", "send_verified", "download_items", "wait_call",
+           "mission_result_name", "ACK_WAIT_S"]
 
 _log = logging.getLogger(__name__)
 
 #: Default MAVSDK timeout (s) of the verifying download (``gcs upload --retry-timeout``): each lost request or
 #: item costs one, so it sets the download's pace over loss; it must stay above the link's round trip.
 DEFAULT_RETRY_TIMEOUT_S = 0.25
+
+#: A vehicle heard from (HEARTBEAT at 1 Hz, position, landed state: ``VehicleState.silent_s``) not at all for
+#: this long (s) is gone: the transfer ends with that said, instead of at ``--timeout`` (600 s by default) as
+#: an unexplained timeout. At 30 % loss each way 15 heartbeats in a row are lost with 0.3^15 = 1e-8; a serial
+#: radio's queue delays telemetry by at most a couple of seconds (``gcs sitl --baud``: 2 s).
+DEFAULT_LINK_TIMEOUT_S = 15.0
 
 #: MAVSDK's timeout during uploads (s): longer than the 2 s gap one lost ArduPilot re-request leaves (1 s
 #: interval), so only lost items count against MAVSDK's 5 retries (module docstring).
@@ -205,23 +212,24 @@ def _under(sdk_timeout, seconds: float, start: Callable) -> Callable:
 
 
 def download_items(mission, kind: Kind, deadline: float, sdk_timeout, download_wait_s: float,
-                   ceiling_s: float | None = None, pace=None):
+                   ceiling_s: float | None = None, pace=None, gone: Callable[[], bool] | None = None):
     """Download until one attempt completes; (items or None at the deadline, attempts).
 
     After each failed attempt the MAVSDK timeout grows by ``WAIT_GROWTH``, up to ``ceiling_s``: a timeout
     measured on a quiet link may be too short once the machine or the radio is loaded, and 5 spurious
     timeouts in a row fail a download as surely as 5 lost exchanges. With ``pace`` (a
     ``transfer_watch.DownloadPace`` fed with the items as they arrive) the first attempt waits
-    ``download_wait_s`` and each later one the round trips measured so far (at most ``download_wait_s``)."""
+    ``download_wait_s`` and each later one the round trips measured so far (at most ``download_wait_s``).
+    ``gone()`` True (the vehicle went silent) ends the download at once, as the deadline does."""
     from mavsdk.plugins.mission_raw import MissionRawResult
 
     attempts = 0
     wait_s = download_wait_s
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not (gone is not None and gone()):
         attempts += 1
         outcome = wait_call(_under(sdk_timeout, wait_s, lambda cb: kind.download(mission, cb)),
-                            deadline - time.monotonic(), lambda: kind.cancel_download(mission))
-        if outcome is None:
+                            deadline - time.monotonic(), lambda: kind.cancel_download(mission), stalled=gone)
+        if outcome is None or outcome[0] is None:  # the deadline, or the vehicle went silent
             break
         result, items = outcome
         if result == MissionRawResult.SUCCESS:
@@ -236,10 +244,18 @@ def download_items(mission, kind: Kind, deadline: float, sdk_timeout, download_w
 
 def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, timeout_s: float,
                   home_at_seq0: bool, sdk_timeout, download_wait_s: float,
-                  progress: Callable[[str, float], None] | None = None) -> Transfer:
+                  progress: Callable[[str, float], None] | None = None,
+                  silent_s: Callable[[], float] | None = None,
+                  link_timeout_s: float = DEFAULT_LINK_TIMEOUT_S) -> Transfer:
     """Upload ``items`` and prove the vehicle holds exactly them, within ``timeout_s``; ``TransferError``
     otherwise. ``sdk_timeout(seconds)`` is a context manager that sets MAVSDK's timeout for the transfers
-    started inside it (``Link.sdk_timeout``)."""
+    started inside it (``Link.sdk_timeout``).
+
+    ``silent_s()`` (``VehicleState.silent_s``): seconds since the vehicle was last heard; above
+    ``link_timeout_s`` the vehicle is gone and the transfer ends at once with that said. A vehicle that
+    acknowledges the whole upload (MISSION_ACK ACCEPTED) twice and twice holds it changed in the same way
+    (ArduPilot keeps a hold time in whole seconds: a mission planned for another firmware) can never hold it:
+    that ends the transfer too, naming the item, instead of uploading again until ``timeout_s``."""
     from mavsdk.plugins.mission_raw import MissionRawResult
 
     report = progress or (lambda *_: None)
@@ -248,6 +264,16 @@ def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, 
     uploads = downloads = 0
     upload_s = verify_s = 0.0
     last = "no attempt finished"
+    changed = None  # the difference the vehicle held after its last accepted upload
+
+    def gone() -> bool:
+        return silent_s is not None and silent_s() > link_timeout_s
+
+    def silence(during: str) -> TransferError:
+        return TransferError(f"went silent during the {kind.name} {during}: nothing heard for {silent_s():.1f} s "
+                             f"(--link-timeout {link_timeout_s:g} s; {uploads} upload and {downloads} download "
+                             f"attempts)")
+
     try:
         while time.monotonic() < deadline:
             uploads += 1
@@ -257,8 +283,10 @@ def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, 
             start = _under(sdk_timeout, max(UPLOAD_WAIT_S, download_wait_s), lambda cb: kind.upload(mission, items, cb))
             watch = UploadWatch(len(items), report)
             outcome = wait_call(start, deadline - time.monotonic(), lambda: kind.cancel_upload(mission),
-                                on_next=watch.on_next, stalled=watch.stalled)
+                                on_next=watch.on_next, stalled=lambda: watch.stalled() or gone())
             upload_s += time.monotonic() - t0
+            if gone():
+                raise silence("upload")
             if outcome is None:
                 if uploads == 1:
                     last = "upload attempt 1 unfinished"
@@ -278,9 +306,11 @@ def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, 
             wait_s = watch.download_wait(download_wait_s)
             _log.info("vehicle %d: verifying the %s by download at a %.3f s MAVSDK timeout (%s)", sys_id, kind.name,
                       wait_s, watch.describe())
-            held, n = download_items(mission, kind, deadline, sdk_timeout, wait_s, download_wait_s)
+            held, n = download_items(mission, kind, deadline, sdk_timeout, wait_s, download_wait_s, gone=gone)
             downloads += n
             verify_s += time.monotonic() - t1
+            if gone():
+                raise silence("verifying download")
             if held is None:
                 last = f"upload {said}, verifying download unfinished"
                 break
@@ -290,6 +320,12 @@ def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, 
                     _log.info("vehicle %d: upload %s but the vehicle holds the whole %s (lost ACK)",
                               sys_id, said, kind.name)
                 return Transfer(uploads, downloads, upload_s, verify_s, wait_s)
+            if result == MissionRawResult.SUCCESS:
+                if diff == changed:
+                    raise TransferError(f"the vehicle accepts the {kind.name} but holds it changed: {diff} (after "
+                                        f"{uploads} accepted uploads; was the plan made for this vehicle's "
+                                        "firmware?)", rejected=True)
+                changed = diff
             last = f"upload {said}, then {diff}"
             _log.info("vehicle %d: %s attempt %d not held (%s); again", sys_id, kind.name, uploads, last)
             time.sleep(min(RETRY_PAUSE_S, max(0.0, deadline - time.monotonic())))

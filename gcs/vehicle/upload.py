@@ -15,6 +15,7 @@ planned home as item 0.
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import threading
 import time
@@ -24,12 +25,15 @@ from typing import Callable
 
 from gcs.vehicle.link import DEFAULT_CONNECTION, MAVSDK_DEFAULT_TIMEOUT_S, VehicleError, VehicleState, connect
 from gcs.vehicle.targets import MissionTarget, mission_targets
-from gcs.vehicle.transfer import DEFAULT_RETRY_TIMEOUT_S, ITEM_FIELDS, MISSION, TransferError, first_difference, send_verified
+from gcs.vehicle.transfer import (DEFAULT_LINK_TIMEOUT_S, DEFAULT_RETRY_TIMEOUT_S, ITEM_FIELDS, MISSION, TransferError,
+                                  first_difference, send_verified)
 
 __all__ = [
     "DEFAULT_TIMEOUT_S",
     "DEFAULT_RETRY_TIMEOUT_S",
+    "DEFAULT_LINK_TIMEOUT_S",
     "ITEM_FIELDS",
+    "firmware_mismatch",
     "UploadError",
     "MissionTarget",
     "UploadResult",
@@ -114,6 +118,32 @@ def import_plan_items(mission, plan_path: Path, sys_id: int):
     return list(data.mission_items)
 
 
+#: QGroundControl ``firmwareType`` (MAV_AUTOPILOT) of the autopilots MAVSDK tells apart, and the shipped template
+#: that plans for each.
+_FIRMWARE = {3: ("ArduPilot", "ardupilot-copter"), 12: ("PX4", "px4-multicopter")}
+
+
+def firmware_mismatch(plan_path: Path, autopilot) -> str | None:
+    """Why ``plan_path`` is not for a vehicle whose MAVSDK ``Autopilot`` is ``autopilot``, or None.
+
+    The plan's kinematics, hover rounding (ArduPilot: whole seconds) and home item are its firmware's, so a
+    plan for PX4 flown by ArduPilot (or the reverse) would not fly as predicted. A generic plan (firmwareType
+    0, the ``paper`` template) or an unknown vehicle type is not refused here: if the vehicle cannot hold
+    the items, the verification says so."""
+    from mavsdk import Autopilot
+
+    vehicle = {Autopilot.ARDUPILOT: 3, Autopilot.PX4: 12}.get(autopilot)
+    try:
+        planned = int(json.loads(Path(plan_path).read_text(encoding="utf-8"))["mission"]["firmwareType"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None  # MAVSDK's importer names what is wrong with the file
+    if vehicle is None or planned not in _FIRMWARE or planned == vehicle:
+        return None
+    (plan_fw, _), (vehicle_fw, template) = _FIRMWARE[planned], _FIRMWARE[vehicle]
+    return (f"{Path(plan_path).name} was planned for {plan_fw} (firmwareType {planned}) but the vehicle is "
+            f"{vehicle_fw}: plan again with --template {template} (or --force)")
+
+
 def _fixed_timeout(seconds: float):
     """``sdk_timeout`` for a system without a ``Link`` (its MAVSDK timeout cannot be changed here)."""
     return contextlib.nullcontext()
@@ -130,13 +160,15 @@ def upload_mission(
     state=None,
     sdk_timeout=_fixed_timeout,
     retry_timeout_s: float = MAVSDK_DEFAULT_TIMEOUT_S,
+    link_timeout_s: float = DEFAULT_LINK_TIMEOUT_S,
 ) -> UploadResult:
     """Upload ``plan_path`` (a QGC ``.plan``) to one discovered MAVSDK ``System`` and verify it by download,
     repeating whole transfers within ``timeout_s``.
 
-    Raises ``UploadError`` (one line) when the vehicle is flying (unless ``force``), rejects the mission
-    (naming its MISSION_ACK result), or does not hold the mission within ``timeout_s``. ``state`` is the
-    link's ``VehicleState`` for this system (``Link.state``); ``sdk_timeout`` is ``Link.sdk_timeout``.
+    Raises ``UploadError`` (one line) when the vehicle is flying or runs another firmware than the plan's
+    (unless ``force``), rejects the mission (naming its MISSION_ACK result), is silent for ``link_timeout_s``,
+    or does not hold the mission within ``timeout_s``. ``state`` is the link's ``VehicleState`` for this
+    system (``Link.state``); ``sdk_timeout`` is ``Link.sdk_timeout``.
     """
     from mavsdk import Autopilot
     from mavsdk.plugins.mission_raw import MissionRaw
@@ -148,13 +180,19 @@ def upload_mission(
     own_state = state is None
     state = state or VehicleState(system, sys_id)
     try:
+        mismatch = firmware_mismatch(plan_path, system.autopilot_type())
+        if mismatch and not force:
+            raise UploadError(sys_id, mismatch)
+        if mismatch:
+            _log.warning("vehicle %d: %s; uploading anyway (--force)", sys_id, mismatch)
         items = import_plan_items(mission, plan_path, sys_id)
         _refuse_if_flying(state, sys_id, force)
         try:
             done = send_verified(system, mission, items, kind=MISSION, sys_id=sys_id, timeout_s=timeout_s,
                                  home_at_seq0=system.autopilot_type() == Autopilot.ARDUPILOT,
                                  sdk_timeout=sdk_timeout, download_wait_s=retry_timeout_s,
-                                 progress=lambda phase, f: report(sys_id, phase, f))
+                                 progress=lambda phase, f: report(sys_id, phase, f),
+                                 silent_s=state.silent_s, link_timeout_s=link_timeout_s)
         except TransferError as exc:
             raise UploadError(sys_id, str(exc)) from None
         report(sys_id, "done", 1.0)
@@ -170,7 +208,8 @@ def upload_mission(
 
 
 def upload_target(system, link, target: MissionTarget, *, timeout_s: float = DEFAULT_TIMEOUT_S, force: bool = False,
-                  progress: ProgressFn | None = None) -> UploadResult:
+                  progress: ProgressFn | None = None,
+                  link_timeout_s: float = DEFAULT_LINK_TIMEOUT_S) -> UploadResult:
     """One drone's mission file and its fence (if the .plan has one) uploaded and verified through ``link`` (a
     ``gcs.vehicle.link.Link``), both within ``timeout_s``; ``UploadError`` (one line) otherwise. Also what
     ``gcs fly`` uses to put a later battery sortie on a landed vehicle."""
@@ -183,10 +222,11 @@ def upload_target(system, link, target: MissionTarget, *, timeout_s: float = DEF
         fence = plan_fence(target.plan_path)
         done = upload_mission(system, target.plan_path, timeout_s=timeout_s, force=force, progress=progress,
                               uav_id=target.uav_id, state=link.state(target.sys_id), sdk_timeout=link.sdk_timeout,
-                              retry_timeout_s=link.retry_timeout_s)
+                              retry_timeout_s=link.retry_timeout_s, link_timeout_s=link_timeout_s)
         t_fence = time.monotonic()
         upload_fence(system, fence, timeout_s=max(0.0, deadline - t_fence), sdk_timeout=link.sdk_timeout,
-                     download_wait_s=link.retry_timeout_s)
+                     download_wait_s=link.retry_timeout_s, silent_s=link.state(target.sys_id).silent_s,
+                     link_timeout_s=link_timeout_s)
     except FenceError as exc:
         error = UploadError(None, str(exc))  # the fence's message names the vehicle itself
         error.sys_id = target.sys_id
@@ -209,13 +249,15 @@ def upload_all(
     link=None,
     discovery_timeout_s: float | None = None,
     sortie: int = 1,
+    link_timeout_s: float = DEFAULT_LINK_TIMEOUT_S,
 ) -> UploadSummary:
     """Upload the missions of a ``gcs plan`` folder, each to its system id, all vehicles in parallel.
 
     ``sys_ids`` limits the upload to those system ids (``gcs upload --sys-id``); None means every drone in
     ``plan.json``. Nothing is uploaded unless every wanted vehicle is discovered within
     ``discovery_timeout_s`` (default: ``timeout_s`` capped at 10 s; ``VehicleNotFoundError``). Each vehicle's
-    upload and verification must end within ``timeout_s``. ``sortie`` picks each drone's sortie J file
+    upload and verification must end within ``timeout_s``, and a vehicle silent for ``link_timeout_s`` ends its
+    own at once. ``sortie`` picks each drone's sortie J file
     (``uav-<i>-<J>.plan``). Per-vehicle failures are collected in the summary; ``summary.ok`` is True
     only when every upload verified. ``link`` reuses an open ``gcs.vehicle.link.Link``.
     """
@@ -245,7 +287,8 @@ def upload_all(
         def run(target: MissionTarget) -> None:
             try:
                 results[target.sys_id] = upload_target(systems[target.sys_id], link, target, timeout_s=timeout_s,
-                                                       force=force, progress=progress)
+                                                       force=force, progress=progress,
+                                                       link_timeout_s=link_timeout_s)
             except UploadError as exc:
                 failures[target.sys_id] = exc
             except Exception as exc:  # a MAVSDK surprise must not look like success

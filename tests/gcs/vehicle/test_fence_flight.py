@@ -33,12 +33,20 @@ def _geojson(path, ring, name):
     return path
 
 
+TEMPLATES = {"ardupilot": "ardupilot-copter", "px4": "px4-multicopter"}
+
+
 @pytest.fixture
-def planned(tmp_path):
+def planned(tmp_path, request):
+    """The field planned for the test's ``firmware`` (ArduPilot if it names none): gcs upload refuses a plan
+    made for another firmware than the vehicle's."""
+    template = TEMPLATES[request.node.callspec.params.get("firmware", "ardupilot")
+                         if hasattr(request.node, "callspec") else "ardupilot"]
     s = tmp_path / "s.csv"
     s.write_text(SENSORS)
     out = tmp_path / "m"
     r = CliRunner().invoke(main, ["plan", str(s), "-k", "1", "--home", f"{HOME[0]},{HOME[1]}", "--radius", "80",
+                                  "--template", template,
                                   "--no-fly", str(_geojson(tmp_path / "z.geojson", WALL, "wall")),
                                   "--fence", str(_geojson(tmp_path / "f.geojson", AREA, "area")), "--out", str(out)])
     assert r.exit_code == 0, r.output

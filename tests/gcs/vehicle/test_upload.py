@@ -154,6 +154,71 @@ def test_a_vehicle_that_goes_silent_ends_in_a_timeout_error(tmp_path, silent_all
         assert "timed out" in str(summary.failures[0])
 
 
+def test_a_vehicle_that_goes_silent_is_named_at_the_link_timeout_not_at_the_overall_timeout(tmp_path):
+    """A vehicle that dies mid-upload (nothing at all heard any more) used to end only at --timeout (600 s by
+    default) as an unexplained 'timed out'; now its silence ends the transfer and is said."""
+    import time
+
+    folder = make_folder(tmp_path / "m", "ardupilot", n_points=(10,))
+    faults = Faults(silent_after_item=3, silent_all=True)
+    with MockVehicle((1,), firmware="ardupilot", faults=faults) as mock:
+        t0 = time.monotonic()
+        result = bounded(lambda: CliRunner().invoke(main, [
+            "upload", str(folder), "--sys-id", "1", "--connection", mock.url, "--timeout", "60",
+            "--link-timeout", "1.5"]), 40)
+        took = time.monotonic() - t0
+        assert mock.silenced(1)
+    assert result.exit_code == 1, result.output
+    assert "vehicle 1: went silent during the mission" in result.output
+    assert "(--link-timeout 1.5 s" in result.output and "uploaded and verified" not in result.output
+    assert took < 15, took
+
+
+def _paper_folder(path):
+    """A generic-autopilot (paper template) plan whose hovers are fractions of a second."""
+    template = load_template("paper")
+    path.mkdir(parents=True, exist_ok=True)
+    points = [(HOME[0] + 1e-4 * (k + 1), HOME[1] + 7e-5 * (k + 1), 2.5 + k) for k in range(3)]
+    mission = build_mission(template, HOME[0], HOME[1], points, altitude_m=30.0, speed_mps=8.0)
+    write_plan(path / "uav-1.plan", mission, template)
+    (path / "plan.json").write_text(json.dumps({"uavs": [{"id": 1, "sys_id": 1, "completion_time_s": 100.0}]}))
+    return path
+
+
+def test_a_vehicle_that_changes_what_it_accepted_ends_with_the_item_not_at_the_timeout(tmp_path):
+    """ArduPilot keeps hold times in whole seconds: a generic plan's 2.5 s hover is accepted and stored as 2 s.
+    No upload can change that; it used to be uploaded again and again until --timeout."""
+    import time
+
+    folder = _paper_folder(tmp_path / "m")
+    with MockVehicle((1,), firmware="ardupilot") as mock:
+        t0 = time.monotonic()
+        summary = bounded(lambda: upload_all(folder, connection=mock.url, timeout_s=30), 40)
+        took = time.monotonic() - t0
+    assert not summary.ok and not summary.results
+    message = str(summary.failures[0])
+    assert message.startswith("vehicle 1: the vehicle accepts the mission but holds it changed: item ")
+    assert "param1 is 2.0 on the vehicle, 2.5 in the plan" in message
+    assert took < 10, took
+
+
+@pytest.mark.parametrize("planned, vehicle", [("px4", "ardupilot"), ("ardupilot", "px4")])
+def test_a_plan_for_another_firmware_is_refused_before_anything_is_sent_unless_forced(tmp_path, planned, vehicle):
+    folder = make_folder(tmp_path / "m", planned, n_points=(3,))
+    names = {"px4": "PX4", "ardupilot": "ArduPilot"}
+    with MockVehicle((1,), firmware=vehicle) as mock:
+        result = bounded(lambda: CliRunner().invoke(
+            main, ["upload", str(folder), "--sys-id", "1", "--connection", mock.url, "--timeout", "10"]))
+        assert result.exit_code == 1
+        assert (f"gcs: error: vehicle 1: uav-1.plan was planned for {names[planned]} (firmwareType "
+                f"{ {'px4': 12, 'ardupilot': 3}[planned]}) but the vehicle is {names[vehicle]}: plan again with "
+                f"--template {TEMPLATES[vehicle]}") in result.output
+        assert not mock.received("MISSION_COUNT", 1) and mock.mission(1) == ()
+        forced = bounded(lambda: CliRunner().invoke(
+            main, ["upload", str(folder), "--sys-id", "1", "--connection", mock.url, "--timeout", "10", "--force"]))
+        assert forced.exit_code == 0, forced.output
+
+
 def test_sys_id_reaches_the_right_one_of_three_vehicles_on_one_link(tmp_path):
     folder = make_folder(tmp_path / "m", "px4", n_points=(4, 6, 8))
     old = make_folder(tmp_path / "old", "px4", n_points=(3, 3, 3), seed=5)
