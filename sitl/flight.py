@@ -70,6 +70,7 @@ class _Leg:
     stop: bool
     cruise_mps: float | None = None  # None: the current cruise speed
     radius_m: float = 0.0  # PX4: the item counts as reached this far before the point
+    end_mps: float = math.inf  # not a stop: the fastest it may pass the end (the next stop lies close beyond)
     done_m: float = 0.0
     arrived: bool = False
     reached_s: float | None = None
@@ -248,7 +249,7 @@ class Flight:
         cruise = leg.cruise_mps or self.speed_mps
         if not leg.arrived:
             dt, acc, arrives = leg_step(leg.done_m, self.v_mps, leg.length_m, cruise, self.kin.accel_mps2,
-                                        leg.stop, left, leg.marks)
+                                        leg.stop, left, leg.marks, leg.end_mps)
         else:
             dt, acc, arrives = left, 0.0, True
         if self._alt_target is not None:  # the vertical move runs alongside
@@ -352,7 +353,7 @@ class Flight:
             self._emit("reached", seq=step[1])
         return True
 
-    def _start_leg(self, lat, lon, alt, stop, cruise=None, radius=0.0) -> None:
+    def _start_leg(self, lat, lon, alt, stop, cruise=None, radius=0.0, brake_m=None) -> None:
         lat = self.lat_deg if lat is None else lat
         lon = self.lon_deg if lon is None else lon
         if alt is not None and abs(alt - self.alt_m) > 1e-9:
@@ -361,7 +362,8 @@ class Flight:
         if length > 1e-6:
             self.azimuth_deg = az
         marks = (length - radius,) if 0 < radius < length else ()
-        self._leg = _Leg(self.lat_deg, self.lon_deg, az, length, stop, cruise, radius, marks=marks,
+        end = math.inf if stop or brake_m is None else math.sqrt(2.0 * self.kin.accel_mps2 * brake_m)
+        self._leg = _Leg(self.lat_deg, self.lon_deg, az, length, stop, cruise, radius, end_mps=end, marks=marks,
                          reached_s=self.time_s if length <= radius else None)
         self._early_s = 0.0
 

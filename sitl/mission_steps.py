@@ -1,8 +1,9 @@
 """What a mission item makes the simulated vehicle do, as a list of steps for ``sitl.flight.Flight``.
 
-Steps (tuples): ("climb", alt) vertical move at rest; ("leg", lat, lon, alt, stop[, cruise, radius]) a
+Steps (tuples): ("climb", alt) vertical move at rest; ("leg", lat, lon, alt, stop[, cruise, radius, brake_m]) a
 straight leg (``stop``: stand still at its end; ``cruise``: speed instead of the current one; ``radius``:
-the item counts as reached that far before the point); ("brake",) stop where it is; ("hover", s) hold time
+the item counts as reached that far before the point; ``brake_m``: not a stop, but the next stop lies this far
+beyond its end); ("brake",) stop where it is; ("hover", s) hold time
 counted from the moment the item was reached; ("wait", s) wait that long; ("hold",) hover until told
 otherwise; ("land",) the landing descent; ("reached", seq) MISSION_ITEM_REACHED.
 
@@ -13,7 +14,8 @@ Mission items flown (MISSION_ITEM_INT semantics, altitudes relative to home unle
 - NAV_WAYPOINT (16) with hold param1 > 0 and NAV_LOITER_TIME (19): leg to x/y/z ending in a stop, then hover
   param1 s counted from the moment the item is reached (ArduCopter: standing at the point; PX4: inside
   NAV_ACC_RAD). NAV_WAYPOINT without hold: passed at speed when the next navigation item is a waypoint or
-  LOITER_TIME, else a stop. NAV_LOITER_UNLIM (17): leg, stop, hover until told otherwise. Lat/lon 0 = here.
+  LOITER_TIME, else a stop; passed no faster than lets the vehicle stop at the next stop beyond it at its
+  acceleration (``brake_m``: the distance there along the waypoints in between). NAV_LOITER_UNLIM (17): leg, stop, hover until told otherwise. Lat/lon 0 = here.
 - NAV_DELAY (93): wait param1 s where the vehicle is (on the ground it stays there, armed: a delayed
   take-off); param1 -1 waits for the UTC time of day param2:param3:param4 (h, min, s) on the vehicle clock.
 - DO_CHANGE_SPEED (178): param2 m/s becomes the cruise speed (values <= 0 keep it).
@@ -26,10 +28,13 @@ Mission items flown (MISSION_ITEM_INT semantics, altitudes relative to home unle
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from pyproj import Geod
 
 from sitl.mission_store import MissionItem
 
-__all__ = ["item_steps", "rtl_steps", "stops_at"]
+__all__ = ["item_steps", "rtl_steps", "stops_at", "brake_m"]
+
+_GEOD = Geod(ellps="WGS84")
 
 _ABSOLUTE_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 _NAV_LAST = 95  # MAV_CMD below this are navigation commands
@@ -55,6 +60,22 @@ def stops_at(items, index: int) -> bool:
         if item.command < _NAV_LAST:
             return item.command not in _PASS_ON_TO or (item.x == 0 and item.y == 0)
     return True
+
+
+def brake_m(items, index: int) -> float:
+    """For a waypoint passed at speed (``stops_at`` False): the distance (m) from it to the next point the vehicle
+    stops at, along the waypoints in between. The vehicle must be able to stop there, so it passes this one no
+    faster than sqrt(2 a brake_m): a real vehicle cannot brake harder than its acceleration limit after it."""
+    total, here = 0.0, items[index]
+    for k in range(index + 1, len(items)):
+        item = items[k]
+        if item.command >= _NAV_LAST:
+            continue  # DO_ commands take no room
+        total += _GEOD.inv(here.lon_deg, here.lat_deg, item.lon_deg, item.lat_deg)[2]
+        if item.command != mavlink.MAV_CMD_NAV_WAYPOINT or item.param1 > 0 or stops_at(items, k):
+            return total
+        here = item
+    return total
 
 
 def _alt_m(item: MissionItem, config) -> float:
@@ -95,5 +116,7 @@ def item_steps(items, index: int, landed: bool, alt_m: float, now_s: float, conf
         if not landed:
             steps += [("leg", *pos, None, True), ("reached", item.seq), ("land",)]
     elif cmd < _NAV_LAST:
-        steps += [("leg", *pos, _alt_m(item, config), stops_at(items, index)), ("reached", item.seq)]
+        stop = stops_at(items, index)
+        steps += [("leg", *pos, _alt_m(item, config), stop, None, 0.0, None if stop else brake_m(items, index)),
+                  ("reached", item.seq)]
     return steps

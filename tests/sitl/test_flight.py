@@ -181,3 +181,27 @@ def test_land_brakes_and_descends_where_it_is():
     events = flight.advance(10 / 2.5 + 20 / 1.5 + 10 / 0.5 + 1)
     assert [e.kind for e in events] == ["landed"] and flight.landed
     assert math.isclose(_dist(HOME, (flight.lat_deg, flight.lon_deg)), 480 + 20, abs_tol=0.01)  # braked 20 m
+
+
+def test_a_waypoint_just_before_a_stop_is_passed_no_faster_than_the_vehicle_can_brake():
+    """A pass-through waypoint 0.4 m short of a hover point at the end of a 600 m leg (gcs plan's fly-by entry
+    points make such pairs): the vehicle brakes before it at its acceleration, so the two legs fly as one
+    trapezoid. It used to pass the waypoint at 10 m/s and stop within 0.4 m, at 125 m/s^2, 2 s sooner than
+    any multicopter can (found flying a field across the antimeridian: -0.98 % against the plan)."""
+    near, far = _point(0, 600.0), _point(0, 600.4)
+    items = (MissionItem(0, REL, mavlink.MAV_CMD_NAV_TAKEOFF, z=ALT),
+             MissionItem(1, REL, mavlink.MAV_CMD_DO_CHANGE_SPEED, param1=1, param2=10.0, param3=-1),
+             _wp(2, *near), _wp(3, *far, mavlink.MAV_CMD_NAV_LOITER_TIME, 5.0),
+             MissionItem(4, REL, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH))
+    flight = Flight(FlightConfig(*HOME, kinematics=ARDUCOPTER), lambda: items)
+    flight.start_mission(0)
+    previous, reached = 0.0, {}
+    while 3 not in reached and flight.time_s < 400:
+        for e in flight.advance(0.05):
+            if e.kind == "reached":
+                reached[e.seq] = e.time_s
+        assert abs(flight.v_mps - previous) <= 2.5 * 0.05 + 1e-9  # WPNAV_ACCEL, braking included
+        previous = flight.v_mps
+    expected = ALT / 2.5 + _stop_to_stop_s(_dist(HOME, far), 10.0, 2.5)
+    assert math.isclose(reached[3], expected, abs_tol=0.01)
+    assert reached[3] - reached[2] > 0.3  # about sqrt(2 x 0.4 / 2.5) = 0.57 s from the waypoint to rest
