@@ -68,7 +68,7 @@ def fly(plan_dir, connection, sys_ids, timeout_s, discovery_timeout_s, retry_tim
     from gcs.cli.fly_data import data_json, print_data, print_shortfalls
     from gcs.cli.fly_energy import energy_json, energy_lines, timeout_warnings
     from gcs.cli.fly_sorties import sortie_lines, sorties_json, whole_flight
-    from gcs.vehicle.data_accounting import fly_with_data
+    from gcs.vehicle.data_accounting import fly_with_data, load_collection
     from gcs.vehicle.live_status import LiveLines
     from gcs.vehicle.targets import sortie_chains
     from gcs.vehicle.link import VehicleError
@@ -140,6 +140,9 @@ def fly(plan_dir, connection, sys_ids, timeout_s, discovery_timeout_s, retry_tim
             click.echo(line)
         print_data(data)
     print_shortfalls(data)
+    if data is None and load_collection(plan_dir) is not None:
+        click.echo("gcs: data not measured: no vehicle sent payload reports (NAMED_VALUE_FLOAT RX_MBIT; gcs sitl "
+                   "--plan DIR simulates a payload radio)", err=True)
     for d in report.drones:
         if d.error:
             click.echo(f"gcs: error: {d.error}", err=True)

@@ -11,6 +11,10 @@ on its own clock (see ``sitl.payload``):
 - NAMED_VALUE_FLOAT ``RX_MBIT`` / ``RX_PLAN`` / ``RX_XTRA_S``: the drone's total, planned total, and
   adaptive hold seconds.
 
+A flight in which no drone sent a payload report at all (no ``RX_*``, ``S<i>`` or ``D<i>``: a vehicle without a
+payload radio, e.g. ``gcs sitl`` without ``--plan``) has no data accounting: nothing was measured, so no sensor
+is called short (``fly_with_data`` returns None for it).
+
 Only values stamped (``time_boot_ms``) at or after the first ``mission start t=`` marker this watch hears from
 the drone (its first sortie's start) count, so a vehicle's reports from an earlier flight are not mixed in and
 a sensor completed in an earlier sortie keeps its report. A sensor's collected data is the sum over drones;
@@ -29,6 +33,8 @@ __all__ = ["SensorResult", "DataReport", "DataWatch", "load_collection", "fly_wi
 
 _START = re.compile(r"mission start t=([0-9]+(?:\.[0-9]*)?) s")
 _NAME = re.compile(r"^(S|D)(\d+)$")
+#: the payload's summary values (``sitl.payload_reports`` sends them every wall second, zero or not)
+_SUMMARY = ("RX_MBIT", "RX_PLAN", "RX_XTRA_S")
 #: float32 carries about 7 digits: a 100 Mbit sensor reads back within 1e-5 Mbit.
 _TOL_MBIT = 1e-4
 
@@ -125,6 +131,12 @@ class DataWatch:
                 self._values.setdefault(sys_id, []).append(
                     (float(fields.get("time_boot_ms", 0)), key, float(fields.get("value", 0.0))))
 
+    def heard_payload(self) -> bool:
+        """True once any drone sent a payload report (the vehicle's own NAMED_VALUE_FLOATs, such as gcs sitl's
+        MIS_T0_S or DIST_M, do not count)."""
+        with self._lock:
+            return any(key in _SUMMARY or _NAME.match(key) for values in self._values.values() for _, key, _ in values)
+
     def _latest(self, sys_id: int) -> dict:
         """name -> value for this flight: the largest S/RX value, the smallest D."""
         start = self._start_ms.get(sys_id)
@@ -160,7 +172,8 @@ class DataWatch:
 
 
 def fly_with_data(plan_dir, *, connection, sys_ids, discovery_timeout_s: float, retry_timeout_s: float, **fly_kw):
-    """``gcs fly`` with data accounting: (FlyReport, DataReport or None when plan.json has no collection).
+    """``gcs fly`` with data accounting: (FlyReport, DataReport or None when plan.json has no collection or no
+    drone sent a payload report).
 
     The link is opened here so the payload reports are heard from the moment the drones are found."""
     import time
@@ -183,7 +196,7 @@ def fly_with_data(plan_dir, *, connection, sys_ids, discovery_timeout_s: float, 
                               discovery_timeout_s=discovery_timeout_s, retry_timeout_s=retry_timeout_s, **fly_kw)
         if watch is not None:
             time.sleep(0.7)  # the landing's final reports are repeated over 0.6 s (wall)
-        return report, None if watch is None else watch.report()
+        return report, None if watch is None or not watch.heard_payload() else watch.report()
     finally:
         if watch is not None:
             watch.close()

@@ -63,3 +63,14 @@ def test_a_drone_s_battery_sorties_count_as_one_flight():
     assert by_id[7].complete_s == pytest.approx(31.0)
     assert by_id["A"].complete and by_id["A"].collected_mbit == pytest.approx(10.0)
     assert report.collected_mbit[1] == pytest.approx(14.0)
+
+
+
+def test_only_payload_reports_count_as_heard():
+    w = DataWatch(COLLECTION)
+    w.feed(1, "STATUSTEXT", {"text": "mission start t=1.0 s"})
+    w.feed(1, "NAMED_VALUE_FLOAT", {"name": "MIS_T0_S", "value": 1.0, "time_boot_ms": 1000})
+    w.feed(1, "NAMED_VALUE_FLOAT", {"name": "DIST_M", "value": 50.0, "time_boot_ms": 2000})
+    assert not w.heard_payload()  # gcs sitl without --plan: the vehicle's own values, no payload
+    w.feed(2, "NAMED_VALUE_FLOAT", {"name": "RX_MBIT", "value": 0.0, "time_boot_ms": 3000})
+    assert w.heard_payload()  # a payload that has received nothing yet still reports

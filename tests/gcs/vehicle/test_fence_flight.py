@@ -117,6 +117,10 @@ def test_a_clear_mission_flies_and_one_edited_across_the_zone_stops_and_returns(
         (uav,) = doc["uavs"]
         assert uav["fence_breach"].startswith("Fence breach") and "returned to launch" in uav["error"]
         assert uav["landed"] and uav["measured_s"] is None
+        # the mock carries no payload radio: no sensor is called short of data nobody measured
+        assert "sensors" not in doc and "shortfalls" not in doc and "collected_mbit" not in uav
+        assert "gcs: data not measured: no vehicle sent payload reports" in result.output
+        assert "shortfall" not in result.output
         vehicle = mock.vehicle(1)
         assert vehicle.fence.breached == "exclusion polygon 1" and vehicle.mode == "RTL"
         assert vehicle.flight.landed
