@@ -322,9 +322,9 @@ def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, 
                 return Transfer(uploads, downloads, upload_s, verify_s, wait_s)
             if result == MissionRawResult.SUCCESS:
                 if diff == changed:
-                    raise TransferError(f"the vehicle accepts the {kind.name} but holds it changed: {diff} (after "
-                                        f"{uploads} accepted uploads; was the plan made for this vehicle's "
-                                        "firmware?)", rejected=True)
+                    raise TransferError(f"the vehicle accepts the {kind.name} but holds it changed: {diff} (the same "
+                                        f"after two accepted uploads, {uploads} in all; a plan made for another "
+                                        "firmware, or another ground station uploading to it?)", rejected=True)
                 changed = diff
             last = f"upload {said}, then {diff}"
             _log.info("vehicle %d: %s attempt %d not held (%s); again", sys_id, kind.name, uploads, last)

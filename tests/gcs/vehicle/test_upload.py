@@ -198,7 +198,7 @@ def test_a_vehicle_that_changes_what_it_accepted_ends_with_the_item_not_at_the_t
     assert not summary.ok and not summary.results
     message = str(summary.failures[0])
     assert message.startswith("vehicle 1: the vehicle accepts the mission but holds it changed: item ")
-    assert "param1 is 2.0 on the vehicle, 2.5 in the plan" in message
+    assert "param1 is 2.0 on the vehicle, 2.5 in the plan (the same after two accepted uploads, 2 in all;" in message
     assert took < 10, took
 
 
