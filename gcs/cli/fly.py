@@ -107,6 +107,13 @@ def fly(plan_dir, connection, sys_ids, timeout_s, discovery_timeout_s, retry_tim
     except ValueError as exc:  # a bad --connection URL
         _fail(str(exc), EXIT_INPUT)
     except VehicleError as exc:
+        # no vehicle answering is an outcome a script reads too (the one line still goes to stderr)
+        doc = json.dumps(dict(ok=False, error=str(exc), uavs=[], interrupted=False, timed_out=False, lost=[],
+                              wall_s=None, seen_sys_ids=list(getattr(exc, "seen", []))), indent=2)
+        if out_path is not None:
+            Path(out_path).write_text(doc + "\n")
+        if as_json:
+            click.echo(doc)
         _fail(str(exc), EXIT_VEHICLE)
     finally:
         lines.close()

@@ -77,6 +77,9 @@ def upload(plan_dir, sys_ids, all_, connection, timeout_s, discovery_timeout_s, 
     except ValueError as exc:
         _fail(str(exc), EXIT_INPUT)
     except VehicleError as exc:
+        if as_json:  # no vehicle answering is an outcome a script reads too (the one line still goes to stderr)
+            click.echo(json.dumps(dict(ok=False, connection=connection, error=str(exc), uavs=[], timeout_s=timeout_s,
+                                       seen_sys_ids=list(getattr(exc, "seen", []))), indent=2))
         _fail(str(exc), EXIT_VEHICLE)
     finally:
         lines.close()

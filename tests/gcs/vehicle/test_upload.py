@@ -329,6 +329,14 @@ def test_missing_vehicle_is_named_with_the_ids_that_were_seen(tmp_path):
             main, ["upload", str(folder), "--sys-id", "2", "--connection", mock.url, "--discovery-timeout", "1"]))
         assert result.exit_code == 1
         assert "no vehicle with system id 2 within 1 s (system ids seen: 1, 3)" in result.output
+        # --json: the outcome is a document on stdout too, for gcs upload and gcs fly alike
+        for command in ("upload", "fly"):
+            result = bounded(lambda: CliRunner().invoke(main, [command, str(folder), "--sys-id", "2", "--connection",
+                                                                mock.url, "--discovery-timeout", "1", "--json"]))
+            assert result.exit_code == 1, (command, result.output)
+            doc = json.loads(result.stdout)
+            assert doc["ok"] is False and doc["uavs"] == [] and doc["seen_sys_ids"] == [1, 3], command
+            assert doc["error"] == "no vehicle with system id 2 within 1 s (system ids seen: 1, 3)"
 
 
 def test_refuses_to_replace_the_mission_of_a_flying_vehicle_unless_forced(tmp_path):
