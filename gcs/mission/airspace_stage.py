@@ -27,6 +27,29 @@ class ScenarioAirspace:
     skipped: tuple = ()
     detour_m: tuple = ()
     moved: int = 0
+    out_of_reach: tuple = ()  # names of the zones left out of planning (``_out_of_reach``)
+
+
+#: A zone part whose every vertex is this far from home plays no part in planning (``_out_of_reach``).
+OUT_OF_REACH_M = 1_000_000.0
+
+
+def _out_of_reach(part_lonlat, projected, home_lonlat) -> bool:
+    """Is this zone part (one polygon's rings in [lon, lat]) beyond any flight: every vertex more than
+    ``OUT_OF_REACH_M`` from home, home not inside it, and its projection folded or nowhere near home? Such parts are left
+    out of planning: a national no-fly file holds zones thousands of km away, where the home-centred azimuthal
+    projection distorts them, and near the antipode folds a small zone into a ring round the whole field (which
+    made a far zone "cover" home). They still go to the vehicles' fence and to plan.json as the user gave them."""
+    from shapely.geometry import Point, Polygon
+
+    if float(np.min(np.hypot(*np.asarray(projected[0], float).T))) <= OUT_OF_REACH_M:
+        return False
+    if Polygon(part_lonlat[0], part_lonlat[1:]).covers(Point(*home_lonlat)):
+        return False
+    shape = Polygon(projected[0])
+    home = Point(0.0, 0.0)
+    # invalid or "covering" home when the lon/lat polygon does not: the projection folded it
+    return not shape.is_valid or shape.covers(home) or shape.distance(home) > OUT_OF_REACH_M / 2
 
 
 def load_airspace(no_fly, fence, buffer_m, frame, home_xy, home_text: str) -> ScenarioAirspace | None:
@@ -47,11 +70,22 @@ def load_airspace(no_fly, fence, buffer_m, frame, home_xy, home_text: str) -> Sc
         pts = np.asarray(pts, float)
         return frame.to_local(pts[:, 1], pts[:, 0]) if frame is not None else pts
 
-    zones = tuple(Zone(z.name, to_shape(z, project, holes=False)) for z in src.zones)
+    near, far = src.zones, ()
+    if frame is not None:  # home is the frame's origin
+        home_lonlat = (frame.lon0, frame.lat0)
+        near, far = [], []
+        for z in src.zones:
+            parts = tuple(p for p in z.polygons if not _out_of_reach(p, [project(p[0])], home_lonlat))
+            if len(parts) < len(z.polygons):
+                far.append(z.name)
+            if parts:
+                near.append(replace(z, polygons=parts))
+        near, far = tuple(near), tuple(far)
+    zones = tuple(Zone(z.name, to_shape(z, project, holes=False)) for z in near)
     area = None if src.fence is None else to_shape(src.fence, project)
     airspace = Airspace(zones, area, buffer_m)
-    check_home(src, airspace, home_xy, home_text)
-    return ScenarioAirspace(src, airspace)
+    check_home(replace(src, zones=near), airspace, home_xy, home_text)
+    return ScenarioAirspace(src, airspace, out_of_reach=far)
 
 
 def refuse_unreachable(sa: ScenarioAirspace, sensors, sensors_xy, radius_m: float, home_xy, skip: bool):
@@ -113,7 +147,7 @@ def airspace_document(sa: ScenarioAirspace | None, flight, geodetic: bool, energ
     stays inside the fence and out of every buffered zone. ``violations`` names the sortie legs that do not;
     the caller adds them to the checks, which refuse the plan (exit 3) unless --force."""
     if sa is None:
-        return {"zones": [], "fence": None, "buffer_m": None, "ok": True, "violations": [], "skipped": [],
+        return {"zones": [], "fence": None, "buffer_m": None, "ok": True, "violations": [], "skipped": [], "out_of_reach": [],
                 "detour_m": []}
     from gcs.mission.checks import CheckContext, check_airspace
 
@@ -135,5 +169,6 @@ def airspace_document(sa: ScenarioAirspace | None, flight, geodetic: bool, energ
         "violations": bad,
         "skipped": [{"id": sid, "distance_to_allowed_m": round(float(d), 1)} for sid, d in sa.skipped],
         "hover_points_moved": sa.moved,
+        "out_of_reach": list(sa.out_of_reach),
         "detour_m": [round(float(d), 1) for d in sa.detour_m],
     }

@@ -144,11 +144,16 @@ def build_scenario(sensors_path, options: PlanOptions, settings: Settings) -> Sc
         frame, xy, depot = None, sensors.coords, home
     airspace = None
     if options.no_fly or options.fence is not None:
-        from gcs.mission.airspace_stage import load_airspace, refuse_unreachable
+        from gcs.mission.airspace_stage import OUT_OF_REACH_M, load_airspace, refuse_unreachable
 
         a, b = home
         airspace = load_airspace(options.no_fly, options.fence, options.zone_buffer_m, frame, depot,
                                  f"({a:.7f}, {b:.7f})" if frame is not None else f"({a:g}, {b:g})")
+        if airspace.out_of_reach:
+            warnings.append(f"{len(airspace.out_of_reach)} keep-out zone(s) lie more than "
+                            f"{OUT_OF_REACH_M / 1000:g} km from home and are left out of planning (still in the "
+                            "vehicles' fence): " + ", ".join(repr(n) for n in airspace.out_of_reach[:5]) +
+                            (", ..." if len(airspace.out_of_reach) > 5 else ""))
         reach = 0.0 if options.visit_all else settings.params.radius
         keep, airspace = refuse_unreachable(airspace, sensors, xy, reach, depot, options.skip_unreachable)
         if len(keep) < sensors.n:

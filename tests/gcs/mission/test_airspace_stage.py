@@ -1,0 +1,52 @@
+"""gcs.mission.airspace_stage: zones far beyond any flight (a national no-fly file) are left out of planning
+but kept for the vehicles' fence; a zone that does cover home is still refused."""
+
+import json
+
+import pytest
+
+from gcs.errors import GcsInputError
+from gcs.field.geodesy import LocalFrame
+from gcs.mission.airspace_stage import load_airspace
+
+HOME = (-45.5, -70.2)  # Patagonia: (lat, lon)
+
+
+def _square(lon, lat, d):
+    return [[lon - d, lat - d], [lon + d, lat - d], [lon + d, lat + d], [lon - d, lat + d], [lon - d, lat - d]]
+
+
+def _zones(tmp_path, *squares):
+    path = tmp_path / "zones.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"name": f"z{i}"}, "geometry": {"type": "Polygon", "coordinates": [s]}}
+        for i, s in enumerate(squares)]}))
+    return path
+
+
+def _load(path):
+    return load_airspace([path], None, None, LocalFrame(*HOME), (0.0, 0.0), "home")
+
+
+@pytest.mark.parametrize("where", [(10.0, 10.0, 0.5),  # 9000 km off: beyond the box built round the zones
+                                   (109.8, 45.5, 0.5)])  # the antipode: the projection folds it round home
+def test_a_zone_thousands_of_km_away_does_not_block_home(tmp_path, where):
+    sa = _load(_zones(tmp_path, _square(*where)))
+    assert sa.out_of_reach == ("z0",)
+    assert sa.airspace.zones == () and not sa.airspace.reachable((0.0, 0.0)).is_empty
+    assert len(sa.source.zones) == 1  # still written to the fence and plan.json
+
+
+def test_near_zones_stay_and_a_far_part_of_a_multipolygon_goes(tmp_path):
+    path = tmp_path / "z.geojson"
+    path.write_text(json.dumps({"type": "Feature", "properties": {"name": "mixed"}, "geometry": {
+        "type": "MultiPolygon", "coordinates": [[_square(-70.19, -45.49, 0.002)], [_square(10.0, 10.0, 0.5)]]}}))
+    sa = _load(path)
+    assert sa.out_of_reach == ("mixed",)
+    assert len(sa.airspace.zones) == 1 and sa.airspace.zones[0].shape.geom_type == "Polygon"
+    assert sa.airspace.zones[0].shape.distance(__import__("shapely").Point(0, 0)) < 2000
+
+
+def test_a_huge_zone_round_home_is_still_refused(tmp_path):
+    with pytest.raises(GcsInputError, match="inside keep-out zone 'z0'"):
+        _load(_zones(tmp_path, _square(-70.2, -45.5, 12.0)))  # vertices > 1000 km away, home inside
