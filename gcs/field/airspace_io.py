@@ -7,7 +7,7 @@ Either ring winding is accepted (RFC 7946 asks for counter-clockwise exteriors, 
 
 Refused, with one line naming the file and the feature: unreadable or non-JSON files, points and lines,
 rings that are not closed or have fewer than four positions, non-finite or out-of-range coordinates,
-self-intersecting or otherwise invalid polygons (shapely's explanation says where), an empty file.
+self-intersecting or otherwise invalid polygons (shapely's explanation says where), an empty file, a legacy ``crs`` member that names a system other than WGS84 degrees.
 """
 
 from __future__ import annotations
@@ -119,8 +119,29 @@ def _polygon(name, where, label, rings, geodetic) -> tuple:
     return out
 
 
+#: ``crs`` names (GeoJSON 2008's member; RFC 7946 dropped it) that mean WGS84 [lon, lat] degrees.
+_WGS84_NAMES = ("CRS84", "EPSG:4326", "EPSG::4326", "WGS84")
+
+
+def _check_crs(name: str, doc) -> None:
+    """Refuse a legacy ``crs`` member naming anything but WGS84 degrees: a file in a projected system (UTM,
+    Web Mercator) would otherwise be read as degrees, or its metres refused as out-of-range positions."""
+    crs = doc.get("crs") if isinstance(doc, dict) else None
+    if crs is None:
+        return
+    props = crs.get("properties") if isinstance(crs, dict) else None
+    label = props.get("name") if isinstance(props, dict) else None
+    if isinstance(label, str) and any(label.upper().replace("URN:OGC:DEF:CRS:", "").endswith(w) for w in _WGS84_NAMES):
+        return
+    raise GcsInputError(f"crs {label if isinstance(label, str) else crs!r} is not WGS84: positions must be "
+                        "[lon, lat] degrees (RFC 7946); reproject the file (e.g. ogr2ogr -t_srs EPSG:4326)",
+                        file=name, field="crs")
+
+
 def _sources(path, geodetic: bool, allow_multi: bool) -> list[ZoneSource]:
     name, doc = _load(path)
+    if geodetic:
+        _check_crs(name, doc)
     out = []
     for where, geom, props in _features(name, doc):
         label = str(props.get("name")) if props.get("name") not in (None, "") else where

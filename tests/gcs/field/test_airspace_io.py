@@ -62,3 +62,21 @@ def test_unreadable_and_non_json_files_are_refused(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(GcsInputError, match="not valid JSON"):
         read_zones([bad])
+
+
+@pytest.mark.parametrize("crs, ok", [("urn:ogc:def:crs:OGC:1.3:CRS84", True), ("EPSG:4326", True),
+                                     ("urn:ogc:def:crs:EPSG::4326", True), ("EPSG:3857", False),
+                                     ("urn:ogc:def:crs:EPSG::32632", False)])
+def test_a_crs_member_other_than_wgs84_is_refused(tmp_path, crs, ok):
+    """GeoJSON 2008's ``crs``: a projected system's file would be read as degrees; WGS84 names are read."""
+    p = tmp_path / "zones.geojson"
+    p.write_text(json.dumps({"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": crs}},
+                             "features": [{"type": "Feature", "properties": {},
+                                           "geometry": {"type": "Polygon", "coordinates": [SQUARE]}}]}))
+    if ok:
+        assert len(read_zones([p])) == 1
+        return
+    with pytest.raises(GcsInputError) as err:
+        read_zones([p])
+    assert "zones.geojson" in str(err.value) and crs in str(err.value) and "\n" not in str(err.value)
+    assert len(read_zones([p], geodetic=False)) == 1  # x/y metres: the file's own business
