@@ -7,7 +7,8 @@ Either ring winding is accepted (RFC 7946 asks for counter-clockwise exteriors, 
 
 Refused, with one line naming the file and the feature: unreadable or non-JSON files, points and lines,
 rings that are not closed or have fewer than four positions, non-finite or out-of-range coordinates,
-self-intersecting or otherwise invalid polygons (shapely's explanation says where), an empty file, a legacy ``crs`` member that names a system other than WGS84 degrees.
+self-intersecting or otherwise invalid polygons (shapely's explanation says where), an empty file, a legacy
+``crs`` member that names a system other than WGS84 degrees.
 """
 
 from __future__ import annotations

@@ -88,6 +88,25 @@ def load_airspace(no_fly, fence, buffer_m, frame, home_xy, home_text: str) -> Sc
     return ScenarioAirspace(src, airspace, out_of_reach=far)
 
 
+def _blamed(sa: ScenarioAirspace, xy) -> tuple[str, str]:
+    """The option that keeps a sensor out of reach, and where the sensor lies: ``--fence`` for a sensor
+    outside the operating area (or inside it but cut off by its buffer alone), else ``--no-fly``."""
+    from shapely.geometry import Point
+
+    p = Point(*np.asarray(xy, float))
+    a = sa.airspace
+    if a.fence is not None and not a.fence.covers(p):
+        return "--fence", " (outside the fence)"
+    inside = [z.name for z in a.zones if z.shape.covers(p)]
+    if inside:
+        return "--no-fly", f" (inside keep-out zone {inside[0]!r})"
+    near = min(((z.shape.distance(p), z.name) for z in a.zones), default=None)
+    if near is not None and near[0] < a.buffer_m + a.margin_m:  # kept: a visit-all sensor just off a zone
+        return "--no-fly", (f" ({near[0]:.1f} m from keep-out zone {near[1]!r}, within the {a.buffer_m:g} m "
+                            f"--zone-buffer plus the planner's {a.margin_m:g} m margin)")
+    return ("--no-fly", "") if a.zones else ("--fence", "")
+
+
 def refuse_unreachable(sa: ScenarioAirspace, sensors, sensors_xy, radius_m: float, home_xy, skip: bool):
     """Indices of the sensors to plan for, and ``sa`` with the skipped ones recorded. Without ``skip`` an
     unreachable sensor refuses the plan with one line naming it and its distance to the nearest allowed point."""
@@ -100,10 +119,11 @@ def refuse_unreachable(sa: ScenarioAirspace, sensors, sensors_xy, radius_m: floa
             (", ..." if len(bad) > 4 else "") + ")" if len(bad) > 1 else ""
         reach = f"beyond the {radius_m:.0f} m radio range" if radius_m > 0 else \
             "and --visit-all must fly to it"
+        option, where = _blamed(sa, sensors_xy[first.sensor])
         raise GcsInputError(
-            f"sensor {sensors.ids[first.sensor]!r} cannot be served: the nearest allowed point is "
+            f"sensor {sensors.ids[first.sensor]!r}{where} cannot be served: the nearest allowed point is "
             f"{first.distance_m:.0f} m away, {reach}{more}; give --skip-unreachable to plan the rest",
-            file=sensors.path, line=sensors.locations[first.sensor], field="--no-fly")
+            file=sensors.path, line=sensors.locations[first.sensor], field=option)
     gone = {u.sensor for u in bad}
     keep = np.array([j for j in range(len(sensors_xy)) if j not in gone], int)
     if len(keep) == 0:

@@ -50,3 +50,29 @@ def test_near_zones_stay_and_a_far_part_of_a_multipolygon_goes(tmp_path):
 def test_a_huge_zone_round_home_is_still_refused(tmp_path):
     with pytest.raises(GcsInputError, match="inside keep-out zone 'z0'"):
         _load(_zones(tmp_path, _square(-70.2, -45.5, 12.0)))  # vertices > 1000 km away, home inside
+
+
+def test_a_sensor_outside_the_fence_is_blamed_on_the_fence_and_one_in_a_zone_on_the_zone(tmp_path):
+    """The refusal names the option that keeps the sensor out (it used to say --no-fly for a fence-only run)."""
+    from click.testing import CliRunner
+
+    from gcs.cli import main
+
+    lat, lon = HOME
+
+    def plan(rows, *args):
+        sensors = tmp_path / f"s{len(args)}.csv"
+        sensors.write_text("id,lat,lon,data_mbit\n" + "".join(f"{n},{a},{b},5\n" for n, a, b in rows))
+        out = tmp_path / f"out{len(args)}"
+        got = CliRunner().invoke(main, ["plan", str(sensors), "--uavs", "1", "--home", f"{lat},{lon}",
+                                        "--radius", "100", "--out", str(out), *map(str, args)])
+        assert got.exit_code == 2 and not out.exists(), got.output
+        return got.output
+
+    fence = tmp_path / "fence.geojson"
+    fence.write_text(json.dumps({"type": "Polygon", "coordinates": [_square(lon, lat, 0.01)]}))
+    said = plan([("in", lat, lon + 0.002), ("out", lat, lon + 0.05)], "--fence", fence)
+    assert "--fence: sensor 'out' (outside the fence)" in said
+    zones = _zones(tmp_path, _square(lon, lat + 0.01, 0.005))
+    said = plan([("in", lat, lon + 0.002), ("zoned", lat + 0.007, lon)], "--no-fly", zones, "--fence", fence)
+    assert "--no-fly: sensor 'zoned' (inside keep-out zone 'z0')" in said
