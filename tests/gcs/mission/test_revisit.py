@@ -55,3 +55,30 @@ def test_nothing_to_revisit_and_both_inputs_are_refused(tmp_path):
                                        "--out", str(tmp_path / "m")])
     assert result.exit_code == 2 and "not both" in result.output
     assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.parametrize("row, why", [
+    (("A", 91.0, -93.67, 40.0, 10.0), "sensors[1] ('A'): latitude 91 is outside"),
+    (("A", 41.95, -193.67, 40.0, 10.0), "sensors[1] ('A'): longitude -193.67 is outside"),
+    (("A", 41.95, -93.67, float("nan"), 10.0), "sensors[1] ('A'): required_mbit nan"),  # not 'every sensor complete'
+])
+def test_a_bad_sensor_in_fly_json_is_named_by_its_index_in_that_file(tmp_path, row, why):
+    fly = _fly_json(tmp_path, [("ok", 41.9530, -93.6700, 4.0, 1.0), row])
+    out = tmp_path / "second"
+    result = CliRunner().invoke(main, ["plan", "--revisit", str(fly), "--uavs", "1", "--out", str(out)])
+    assert result.exit_code == 2 and why in result.output and "fly.json" in result.output, result.output
+    assert "revisit-sensors.csv" not in result.output and not out.exists()
+
+
+def test_an_unreachable_revisit_sensor_is_named_in_fly_json_not_in_a_temporary_file(tmp_path):
+    fly = _fly_json(tmp_path, [("done", 41.9530, -93.6700, 4.0, 4.0), ("deep", 41.9530, -93.6632, 9.0, 1.0)])
+    zones = tmp_path / "zones.geojson"
+    d = 0.02  # about 1.7 km round the sensor: no point within the radio range is allowed
+    zones.write_text(json.dumps({"type": "Polygon", "coordinates": [[[-93.6632 - d, 41.953 - d / 4],
+        [-93.6632 + d, 41.953 - d / 4], [-93.6632 + d, 41.953 + d], [-93.6632 - d, 41.953 + d],
+        [-93.6632 - d, 41.953 - d / 4]]]}))
+    out = tmp_path / "second"
+    result = CliRunner().invoke(main, ["plan", "--revisit", str(fly), "--uavs", "1", "--no-fly", str(zones),
+                                       "--out", str(out)])
+    assert result.exit_code == 2 and "fly.json:sensors[1]: --no-fly: sensor 'deep'" in result.output, result.output
+    assert not out.exists()
