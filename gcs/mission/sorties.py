@@ -131,12 +131,22 @@ def _chunk_hovers(route, depot, cap_wh, e, limits, altitude, step_s):
                                                     math.hypot(nxt.x - depot[0], nxt.y - depot[1])])
             back = max(back, float(legs.sum()))
         direct = cap_wh - vert - 2 * float(trip[0])  # out and straight back: the stop's reach
-        if direct <= 0 and -direct > short:
-            short, far = -direct, math.hypot(s.x - depot[0], s.y - depot[1])
         carried = cap_wh - vert - float(trip[0]) - back
         room = carried if carried > 0 else direct
         need = s.hover_s * p_hover
-        parts = 1 if need <= room or room <= 0 else math.ceil(need / (0.98 * room))
+        parts = 1
+        if need > room > 0:
+            # the most one part may hover, in whole hover steps (each part is rounded UP to a step below, so a
+            # part sized to the room and then rounded would not fit it)
+            most = 0.98 * room / p_hover
+            if step_s > 0:
+                most = math.floor(most / step_s + 1e-9) * step_s
+            if most <= 0:  # not even one hover step fits beside the way there and back
+                direct = min(direct, room - min(s.hover_s, step_s) * p_hover)
+            else:
+                parts = math.ceil(s.hover_s / most - 1e-9)
+        if direct <= 0 and -direct > short:
+            short, far = -direct, math.hypot(s.x - depot[0], s.y - depot[1])
         first = len(stops)
         for _ in range(parts):
             h = s.hover_s / parts

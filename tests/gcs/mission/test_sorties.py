@@ -163,3 +163,29 @@ def test_the_plot_draws_each_sortie(tmp_path):
     assert len(styles) >= n and "--" in styles
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any("sorties" in x for x in labels)
+
+
+def test_a_far_hover_is_cut_into_parts_that_fit_after_rounding_to_whole_seconds():
+    """A stop the battery barely reaches leaves room for 1.5 s of hover per sortie. ArduPilot rounds each part up
+    to whole seconds, so parts sized to the room (10 s / 7 = 1.43 s -> 2 s) never fit and the split found no
+    plan ('needs ... Wh more'); parts of whole seconds that fit (10 x 1 s) do."""
+    from gcs.mission.sorties import _chunk_hovers, _costs
+    from planner.model.energy import climb_and_landing, power_w, rest_to_rest_legs
+    from planner.model.plan import Stop, make_route
+    from planner.routing.sorties import split_sorties
+
+    t = load_template("ardupilot-copter")
+    assert t.hover_step_s == 1.0
+    e, limits, alt, x = t.energy, t.limits(10.0), 50.0, 1500.0
+    route = make_route((0.0, 0.0), [Stop(x, 0.0, 10.0, (0,), (10.0,))], 10.0)
+    _, trip = rest_to_rest_legs(e, limits, [x])
+    per_s = power_w(e, 0.0) / 3600.0
+    cap = climb_and_landing(e, limits, alt)[2] + 2 * float(trip[0]) + 1.5 * per_s
+    stops, cols, (short, _) = _chunk_hovers(route, (0.0, 0.0), cap, e, limits, alt, 1.0)
+    assert short == 0 and sum(s.hover_s for s in stops) == pytest.approx(10.0)
+    assert all(s.hover_s == 1.0 for s in stops)  # whole seconds, as the autopilot flies them
+    split = split_sorties(_costs(stops, cols, (0.0, 0.0), e, limits, alt, cap, 0.0))
+    assert len(split.bounds) == 10 and max(split.energies_wh) <= cap
+    # room for less than one second of hover beside the trip: refused as out of reach, not as a failed split
+    _, _, (short, far) = _chunk_hovers(route, (0.0, 0.0), cap - 0.6 * per_s, e, limits, alt, 1.0)
+    assert short > 0 and far == pytest.approx(x)
