@@ -136,6 +136,9 @@ def refusal(sensors_path, options, shortfall, max_uavs: int = 10) -> GcsEnergyEr
         if short.reach_m is not None:
             break
     limit = max(max_uavs, k)
+    if options.max_sorties is None:  # sorties are already unlimited: more of them is no advice
+        return GcsEnergyError(f"{shortfall}; not even {limit} drones would (--max-uavs): carry a bigger battery "
+                              "(--battery-wh) or fly faster (--speed, --speed auto)")
     return GcsEnergyError(f"{shortfall}; not even {limit} drones would (--max-uavs), allow more sorties "
                           "(--max-sorties)")
 

@@ -189,3 +189,16 @@ def test_a_far_hover_is_cut_into_parts_that_fit_after_rounding_to_whole_seconds(
     # room for less than one second of hover beside the trip: refused as out of reach, not as a failed split
     _, _, (short, far) = _chunk_hovers(route, (0.0, 0.0), cap - 0.6 * per_s, e, limits, alt, 1.0)
     assert short > 0 and far == pytest.approx(x)
+
+
+@pytest.mark.parametrize("max_sorties, advice", [(None, "carry a bigger battery"), (2, "allow more sorties")])
+def test_the_refusal_advises_more_sorties_only_when_they_are_limited(monkeypatch, max_sorties, advice):
+    """With sorties unlimited (no --max-sorties) 'allow more sorties (--max-sorties)' was no advice at all."""
+    import gcs.mission.endurance as endurance
+    from gcs.mission.sorties import EnergyShortfall
+
+    short = EnergyShortfall(1, 1.5, max_sorties, 24.0)
+    monkeypatch.setattr(endurance, "try_plan", lambda path, options: (None, short))
+    err = endurance.refusal("field.csv", PlanOptions(uavs=2, max_sorties=max_sorties), short, max_uavs=4)
+    assert advice in str(err) and "not even 4 drones" in str(err)
+    assert ("--max-sorties" in str(err)) == (max_sorties is not None)
