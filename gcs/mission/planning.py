@@ -132,6 +132,14 @@ def build_scenario(sensors_path, options: PlanOptions, settings: Settings) -> Sc
     sensors = read_sensors(sensors_path)
     home, defaulted = choose_home(sensors, options.home)
     warnings = []
+    params = settings.params
+    if params.radius_m is not None and params.d_max_m > params.altitude_m and \
+            params.radius_m > math.sqrt(params.d_max_m ** 2 - params.altitude_m ** 2) * (1 + 1e-9):
+        reach = math.sqrt(params.d_max_m ** 2 - params.altitude_m ** 2)
+        warnings.append(f"--radius {params.radius_m:g} m is beyond the link budget's {reach:.1f} m ground range at "
+                        f"{params.altitude_m:g} m (Eq. (12), receiver sensitivity {params.p_min_dbm:g} dBm): a "
+                        "real radio (and gcs sitl's) decodes no sensor beyond it, so hovers planned farther collect "
+                        "nothing")
     if sensors.frame == "geodetic":
         frame = LocalFrame(*home)
         xy = frame.to_local(sensors.lat, sensors.lon)

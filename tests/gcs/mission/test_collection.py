@@ -72,3 +72,19 @@ def test_margin_plans_more_data_and_costs_time(sensors):
 def test_a_bad_margin_is_refused(sensors, bad):
     with pytest.raises(GcsInputError, match="--margin"):
         _plan(sensors, margin=bad)
+
+
+@pytest.mark.parametrize("radius, warned", [(900.0, True), (495.0, False), (None, False)])
+def test_a_radius_beyond_the_link_budget_is_warned_about(tmp_path, radius, warned):
+    """--radius above Eq. (12)'s ground range plans hovers the payload radio cannot hear (gcs sitl's gate is
+    the same budget): say so rather than promise data that will not arrive."""
+    from gcs.mission.planning import build_scenario, resolve_settings
+
+    path = tmp_path / "s.csv"
+    path.write_text("id,lat,lon,data_mbit\na,-33.86,151.20,5\nb,-33.87,151.21,5\n")
+    options = PlanOptions(uavs=1, radius_m=radius)
+    scenario = build_scenario(path, options, resolve_settings(options))
+    said = [w for w in scenario.warnings if "--radius" in w]
+    assert bool(said) == warned
+    if warned:
+        assert "495.7 m ground range" in said[0]
