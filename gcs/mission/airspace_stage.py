@@ -27,7 +27,7 @@ class ScenarioAirspace:
     skipped: tuple = ()
     detour_m: tuple = ()
     moved: int = 0
-    out_of_reach: tuple = ()  # names of the zones left out of planning (``_out_of_reach``)
+    out_of_reach: tuple = ()  # names of the zones left out of planning (_out_of_reach)
 
 
 #: A zone part whose every vertex is this far from home plays no part in planning (``_out_of_reach``).
@@ -36,10 +36,11 @@ OUT_OF_REACH_M = 1_000_000.0
 
 def _out_of_reach(part_lonlat, projected, home_lonlat) -> bool:
     """Is this zone part (one polygon's rings in [lon, lat]) beyond any flight: every vertex more than
-    ``OUT_OF_REACH_M`` from home, home not inside it, and its projection folded or nowhere near home? Such parts are left
-    out of planning: a national no-fly file holds zones thousands of km away, where the home-centred azimuthal
-    projection distorts them, and near the antipode folds a small zone into a ring round the whole field (which
-    made a far zone "cover" home). They still go to the vehicles' fence and to plan.json as the user gave them."""
+    ``OUT_OF_REACH_M`` from home, home not inside it, and its projection folded or nowhere near home? Such
+    parts are left out of planning: a national no-fly file holds zones thousands of km away, where the
+    home-centred azimuthal projection distorts them, and near the antipode folds a small zone into a ring round
+    the whole field (which made a far zone "cover" home). They still go to the vehicles' fence and to plan.json
+    as the user gave them."""
     from shapely.geometry import Point, Polygon
 
     if float(np.min(np.hypot(*np.asarray(projected[0], float).T))) <= OUT_OF_REACH_M:
@@ -167,13 +168,12 @@ def airspace_document(sa: ScenarioAirspace | None, flight, geodetic: bool, energ
     stays inside the fence and out of every buffered zone. ``violations`` names the sortie legs that do not;
     the caller adds them to the checks, which refuse the plan (exit 3) unless --force."""
     if sa is None:
-        return {"zones": [], "fence": None, "buffer_m": None, "ok": True, "violations": [], "skipped": [], "out_of_reach": [],
-                "detour_m": []}
+        return {"zones": [], "fence": None, "buffer_m": None, "ok": True, "violations": [], "skipped": [],
+                "out_of_reach": [], "detour_m": []}
     from gcs.mission.checks import CheckContext, check_airspace
 
     own = check_airspace(CheckContext(None, flight, airspace=sa.airspace))
-    bad = [f"{v} crosses a zone: the legs battery sorties add to and from home are not routed around zones "
-           "yet; fly with more drones (--uavs) so one battery suffices"
+    bad = [f"{v} crosses a zone or leaves the fence: no clear way joins it to the pad (gcs.mission.sortie_airspace)"
            for v in _sortie_violations(sa, flight.plan, energy_plan)]
     zones = [{"name": z.name, "file": z.file, "feature": z.where,
               "polygons": [[_ring_json(r, geodetic) for r in p] for p in z.polygons]} for z in sa.source.zones]

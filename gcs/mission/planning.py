@@ -293,7 +293,8 @@ def make_plan(scenario: Scenario, settings: Settings, options: PlanOptions) -> P
     from gcs.mission.energy_out import energy_fields, sortie_missions
     from gcs.mission.sorties import adopt_flight_plan, energy_stage
 
-    energy_plan = energy_stage(plan, settings, options, warnings, scenario.frame, flight)
+    energy_plan = energy_stage(plan, settings, options, warnings, scenario.frame, flight,
+                               None if scenario.airspace is None else scenario.airspace.airspace)
     energy_plan = adopt_flight_plan(energy_plan, flight, settings.energy, options.force, warnings)
     if energy_plan is not None and energy_plan.multi and len(flight.flying()) > 1:
         # every sortie of every drone on the common clock (gcs.mission.sortie_separation), not the route as one

@@ -110,12 +110,16 @@ def limits_for(template, speed_mps: float):
 
 # ------------------------------------------------------------------------------------------------------------
 
-def _chunk_hovers(route, depot, cap_wh, e, limits, altitude, step_s):
+def _chunk_hovers(route, depot, cap_wh, e, limits, altitude, step_s, home=None):
     """Stops and collections with every hover too long for one battery cut into equal parts at the same point.
 
     Returns (stops, collections, (shortfall_wh, distance_m)): shortfall > 0 when even a sortie to a stop with no
-    hover at all exceeds the cap (the stop, that far from the pad, is out of the battery's reach)."""
+    hover at all exceeds the cap (the stop, that far from the pad, is out of the battery's reach). ``home``: the
+    pad legs (gcs.mission.sortie_airspace.HomeLegs; default straight)."""
+    from gcs.mission.sortie_airspace import HomeLegs
     from planner.model.energy import climb_and_landing, power_w, rest_to_rest_legs
+
+    home = HomeLegs(None, depot, e, limits) if home is None else home
 
     _, _, vert = climb_and_landing(e, limits, altitude)
     stops, remap, short, far = [], [], 0.0, 0.0
@@ -123,13 +127,12 @@ def _chunk_hovers(route, depot, cap_wh, e, limits, altitude, step_s):
     m = len(route.stops)
     busy = {c.leg for c in route.collections if c.seconds > 0}
     for idx, s in enumerate(route.stops):
-        _, trip = rest_to_rest_legs(e, limits, [math.hypot(s.x - depot[0], s.y - depot[1])])
+        _, trip = home.cost([[s.x, s.y]])
         back = float(trip[0])
         if idx + 1 < m and idx + 1 in busy:  # a sortie ending here flies the collecting leg on, then home
             nxt = route.stops[idx + 1]
-            _, legs = rest_to_rest_legs(e, limits, [math.hypot(nxt.x - s.x, nxt.y - s.y),
-                                                    math.hypot(nxt.x - depot[0], nxt.y - depot[1])])
-            back = max(back, float(legs.sum()))
+            _, leg = rest_to_rest_legs(e, limits, [math.hypot(nxt.x - s.x, nxt.y - s.y)])
+            back = max(back, float(leg[0]) + float(home.cost([[nxt.x, nxt.y]])[1][0]))
         direct = cap_wh - vert - 2 * float(trip[0])  # out and straight back: the stop's reach
         carried = cap_wh - vert - float(trip[0]) - back
         room = carried if carried > 0 else direct
@@ -146,7 +149,7 @@ def _chunk_hovers(route, depot, cap_wh, e, limits, altitude, step_s):
             else:
                 parts = math.ceil(s.hover_s / most - 1e-9)
         if direct <= 0 and -direct > short:
-            short, far = -direct, math.hypot(s.x - depot[0], s.y - depot[1])
+            short, far = -direct, home.length(s.x, s.y)
         first = len(stops)
         for _ in range(parts):
             h = s.hover_s / parts
@@ -169,12 +172,13 @@ def _carried(collections, m):
     return np.array([(j + 1) in busy for j in range(m - 1)], bool)
 
 
-def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s):
+def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s, home=None):
+    from gcs.mission.sortie_airspace import HomeLegs
     from planner.model.energy import climb_and_landing, power_w, rest_to_rest_legs
     from planner.routing.sorties import SortieCosts
 
     xy = np.array([[s.x, s.y] for s in stops], float).reshape(-1, 2)
-    home_t, home_e = rest_to_rest_legs(e, limits, np.hypot(*(xy - np.asarray(depot, float)).T))
+    home_t, home_e = (HomeLegs(None, depot, e, limits) if home is None else home).cost(xy)
     leg_t, leg_e = rest_to_rest_legs(e, limits, np.hypot(*np.diff(xy, axis=0).T))
     up, down, vert = climb_and_landing(e, limits, altitude)
     hover = np.array([s.hover_s for s in stops], float)
@@ -187,9 +191,10 @@ def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s):
                        swap_s=swap_s, cap_wh=cap_wh)
 
 
-def _sortie_route(stops, collections, i, j, depot, speed):
+def _sortie_route(stops, collections, i, j, depot, speed, home=None):
     """The planner Route of the sortie serving stops i..j, its fly-collection legs renumbered; a carried leg
-    after s_j is flown to s_{j+1} as a pass-through point (no hover) before the way home."""
+    after s_j is flown to s_{j+1} as a pass-through point (no hover) before the way home. ``home``: the ways
+    out from and back to the pad go round the zones (gcs.mission.sortie_airspace)."""
     from planner.model.plan import make_route
 
     m = len(stops)
@@ -204,6 +209,11 @@ def _sortie_route(stops, collections, i, j, depot, speed):
             cols.append(replace(c, leg=c.leg - i))
         elif c.leg == m and j == m - 1:
             cols.append(replace(c, leg=len(mine)))
+    if home is not None:
+        out, back = home.out_and_back(mine)
+        # leg l enters stop l: the pieces of the way out come first, so every leg moves on by len(out)
+        cols = [replace(c, leg=c.leg + len(out)) for c in cols]
+        mine = out + mine + back
     return make_route(depot, mine, speed, cols)
 
 
@@ -223,20 +233,22 @@ def _flown(route, plan, template, frame, altitude, speed, pad=None, delay_s=0.0)
 
 
 def _drone_sorties(drone, route, plan, template, frame, e, limits, altitude, speed, step_s, max_sorties,
-                   pad=None, delay_s=0.0):
+                   pad=None, delay_s=0.0, airspace=None):
+    from gcs.mission.sortie_airspace import HomeLegs
     from planner.model.energy import trajectory_energy_wh
     from planner.routing.sorties import NoFit, split_sorties
 
     if not route.stops:
         return ()
     depot = plan.depot_xy if pad is None else pad
+    home = HomeLegs(airspace, depot, e, limits)
     usable = e.usable_wh
     cap = usable
     for _ in range(8):
-        stops, cols, (short, far) = _chunk_hovers(route, depot, cap, e, limits, altitude, step_s)
+        stops, cols, (short, far) = _chunk_hovers(route, depot, cap, e, limits, altitude, step_s, home)
         if short > 0:
             raise EnergyShortfall(drone, short + usable - cap, None, usable, reach_m=far)
-        costs = _costs(stops, cols, depot, e, limits, altitude, cap, e.battery_swap_s)
+        costs = _costs(stops, cols, depot, e, limits, altitude, cap, e.battery_swap_s, home)
         try:
             split = split_sorties(costs, max_sorties)
         except NoFit as exc:
@@ -244,8 +256,8 @@ def _drone_sorties(drone, route, plan, template, frame, e, limits, altitude, spe
         out, t = [], 0.0
         worst = 0.0
         for n, (i, j) in enumerate(split.bounds, 1):
-            r, flight, mission = _flown(_sortie_route(stops, cols, i, j, plan.depot_xy, speed), plan, template,
-                                        frame, altitude, speed, depot, delay_s if n == 1 else 0.0)
+            r, flight, mission = _flown(_sortie_route(stops, cols, i, j, plan.depot_xy, speed, home), plan,
+                                        template, frame, altitude, speed, depot, delay_s if n == 1 else 0.0)
             wh = trajectory_energy_wh(flight.trajectory, e)
             worst = max(worst, wh - usable)
             out.append(Sortie(drone, n, r, flight, t, wh, mission))
@@ -257,12 +269,14 @@ def _drone_sorties(drone, route, plan, template, frame, e, limits, altitude, spe
 
 
 def plan_sorties(plan, template, energy, altitude_m: float, speed_mps: float,
-                 max_sorties: int | None = None, *, force: bool = False, frame=None, flight=None) -> EnergyPlan:
+                 max_sorties: int | None = None, *, force: bool = False, frame=None, flight=None,
+                 airspace=None) -> EnergyPlan:
     """Sorties for every drone of ``plan`` (see the module docstring). ``EnergyShortfall`` names the first
     drone that does not fit within ``max_sorties``; with ``force`` such a drone flies its whole route as one
     sortie regardless (for tests of the vehicles' failsafe). ``frame``: the local frame, for the sorties' items
     (None: x/y input, timed from the plan with the items' rounding). ``flight``: the flight plan whose pads,
-    altitude layers and take-off waits the sorties keep (None: the depot, ``altitude_m``, no wait)."""
+    altitude layers and take-off waits the sorties keep (None: the depot, ``altitude_m``, no wait).
+    ``airspace`` (planner.model.airspace.Airspace): the pad legs sorties add go round its zones."""
     limits = limits_for(template, speed_mps)
     step = float(template.hover_step_s)
     own = {} if flight is None else {d.drone: d for d in flight.flying()}
@@ -273,7 +287,7 @@ def plan_sorties(plan, template, energy, altitude_m: float, speed_mps: float,
         alt = altitude_m if d is None else d.altitude_m
         try:
             sorties = _drone_sorties(i, route, plan, template, frame, energy, limits, alt, speed_mps, step,
-                                     max_sorties, **where)
+                                     max_sorties, airspace=airspace, **where)
         except EnergyShortfall:
             if not force:
                 raise
@@ -309,7 +323,7 @@ def _forced(drone, route, plan, template, frame, e, altitude, speed, pad=None, d
     return (Sortie(drone, 1, r, flight, 0.0, trajectory_energy_wh(flight.trajectory, e), mission),)
 
 
-def energy_stage(plan, settings, options, warnings: list, frame=None, flight=None):
+def energy_stage(plan, settings, options, warnings: list, frame=None, flight=None, airspace=None):
     """The pipeline's energy stage: sorties for ``plan`` under ``settings.energy`` (None when the template has
     no energy block: a warning says the battery is not checked). Raises :class:`EnergyShortfall` unless
     ``options.force``; forced shortfalls become warnings."""
@@ -319,13 +333,13 @@ def energy_stage(plan, settings, options, warnings: list, frame=None, flight=Non
     params = settings.params
     try:
         return plan_sorties(plan, settings.template, settings.energy, params.altitude_m, params.speed_mps,
-                            options.max_sorties, frame=frame, flight=flight)
+                            options.max_sorties, frame=frame, flight=flight, airspace=airspace)
     except EnergyShortfall as exc:
         if not options.force:
             raise
         warnings.append(f"--force: {exc}; the mission is written anyway and will end in a battery failsafe")
         return plan_sorties(plan, settings.template, settings.energy, params.altitude_m, params.speed_mps,
-                            options.max_sorties, force=True, frame=frame, flight=flight)
+                            options.max_sorties, force=True, frame=frame, flight=flight, airspace=airspace)
 
 
 def adopt_flight_plan(energy_plan, flight, energy, force: bool, warnings: list):

@@ -147,11 +147,28 @@ def test_a_bad_zone_file_writes_nothing(tmp_path):
     assert len(r.output.strip().splitlines()) == 1
 
 
-def test_battery_sorties_that_would_cross_a_zone_are_refused_with_exit_3(tmp_path):
+def test_battery_sorties_fly_their_pad_legs_round_the_zones(tmp_path):
+    """At 100 Wh the drones fly several sorties; the legs the cut adds to and from the pad once ran straight
+    across zones and the plan was refused (exit 3). Every sortie file's legs are now clear, checked with shapely."""
     out = tmp_path / "m"
     r = run(["plan", EXAMPLES / "sensors.csv", "-k", 3, "--no-fly", EXAMPLES / "zones.geojson",
-             "--fence", EXAMPLES / "fence.geojson", "--battery-wh", 100, "--out", out])  # a sortie leg crosses
-    assert r.exit_code == 3 and "sortie" in r.output and "--uavs" in r.output and not out.exists()
+             "--fence", EXAMPLES / "fence.geojson", "--battery-wh", 100, "--out", out])
+    assert r.exit_code == 0, r.output
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["checks"]["ok"] and doc["airspace"]["ok"] and doc["energy"]["swaps"] >= 1
+    frame = LocalFrame(doc["home"]["lat"], doc["home"]["lon"])
+    keep_out = [p.buffer(20) for f in json.loads((EXAMPLES / "zones.geojson").read_text())["features"]
+                for p in _local(frame, f["geometry"])]
+    inside = _local(frame, json.loads((EXAMPLES / "fence.geojson").read_text())["features"][0]["geometry"])[0] \
+        .buffer(-20)
+    sorties = [Path(s["file"]).name for u in doc["uavs"] for s in u["sorties"]]
+    assert any("-2.plan" in f for f in sorties)
+    lines = _flown_polylines(out, frame)
+    assert len(lines) == len(sorties) == len(list(out.glob("uav-*.plan")))
+    for pts in lines:
+        for a, b in zip(pts[:-1], pts[1:]):
+            leg = LineString([a, b])
+            assert not any(leg.intersects(z) for z in keep_out) and inside.covers(leg)
 
 
 def test_the_airspace_check_refuses_a_plan_that_was_not_fitted_and_force_writes_it(tmp_path, monkeypatch):
