@@ -67,7 +67,9 @@ def plan_table(doc: dict) -> str:
         fence = ", the fence" if air["fence"] else ""
         detours = " / ".join(f"{d / 1000:.2f}" for d in air["detour_m"])
         skipped = f"; skipped: {', '.join(repr(s['id']) for s in air['skipped'])}" if air["skipped"] else ""
-        lines.append(f"airspace: {len(air['zones'])} zone(s){fence}, buffer {air['buffer_m']:g} m: "
+        used = air.get("zones_planned", len(air["zones"]))
+        near = f" ({used} near the routes)" if used < len(air["zones"]) else ""
+        lines.append(f"airspace: {len(air['zones'])} zone(s){near}{fence}, buffer {air['buffer_m']:g} m: "
                      f"{'every leg clear' if air['ok'] else 'LEGS CROSS: ' + ', '.join(air['violations'])}; "
                      f"detours +{detours} km per drone{skipped}")
     return "\n".join(lines)

@@ -14,7 +14,7 @@ import numpy as np
 
 from gcs.errors import GcsInputError
 
-__all__ = ["ScenarioAirspace", "load_airspace", "refuse_unreachable", "fit_plan", "airspace_document"]
+__all__ = ["ScenarioAirspace", "load_airspace", "narrow", "refuse_unreachable", "fit_plan", "airspace_document"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,6 +28,7 @@ class ScenarioAirspace:
     detour_m: tuple = ()
     moved: int = 0
     out_of_reach: tuple = ()  # names of the zones left out of planning (_out_of_reach)
+    unused: int = 0  # zones no route can come near (``narrow``), left out of planning
 
 
 #: A zone part whose every vertex is this far from home plays no part in planning (``_out_of_reach``).
@@ -87,6 +88,30 @@ def load_airspace(no_fly, fence, buffer_m, frame, home_xy, home_text: str) -> Sc
     airspace = Airspace(zones, area, buffer_m)
     check_home(replace(src, zones=near), airspace, home_xy, home_text)
     return ScenarioAirspace(src, airspace, out_of_reach=far)
+
+
+def narrow(sa: ScenarioAirspace, sensors_xy, home_xy, reach_m: float, d_min_m: float) -> ScenarioAirspace:
+    """``sa`` planning with only the zones a route can come near (planner.model.zone_relevance): routes start
+    and end at pads (within ``MAX_RINGS`` pad spacings of home) and stop within ``reach_m`` of a sensor. The
+    left-out zones still go to the vehicles' fence and plan.json; ``unused`` counts them."""
+    import shapely
+
+    from planner.model.airspace import Airspace
+    from planner.model.deconflict import MAX_RINGS
+    from planner.model.layout import pad_spacing_m
+    from planner.model.zone_relevance import relevant_zones
+
+    a = sa.airspace
+    if not a.zones:
+        return sa
+    pads_m = MAX_RINGS * pad_spacing_m(d_min_m)
+    seeds = shapely.union_all([shapely.MultiPoint(np.asarray(sensors_xy, float).reshape(-1, 2)).buffer(reach_m + 1.0),
+                               shapely.Point(*np.asarray(home_xy, float)).buffer(pads_m + 1.0)])
+    keep = relevant_zones(a.zones, a.fence, seeds, a.buffer_m, a.margin_m)
+    if len(keep) == len(a.zones):
+        return sa
+    return replace(sa, airspace=Airspace(tuple(a.zones[i] for i in keep), a.fence, a.buffer_m, a.margin_m),
+                   unused=len(a.zones) - len(keep))
 
 
 def _blamed(sa: ScenarioAirspace, xy) -> tuple[str, str]:
@@ -169,7 +194,7 @@ def airspace_document(sa: ScenarioAirspace | None, flight, geodetic: bool, energ
     the caller adds them to the checks, which refuse the plan (exit 3) unless --force."""
     if sa is None:
         return {"zones": [], "fence": None, "buffer_m": None, "ok": True, "violations": [], "skipped": [],
-                "out_of_reach": [], "detour_m": []}
+                "out_of_reach": [], "zones_planned": 0, "detour_m": []}
     from gcs.mission.checks import CheckContext, check_airspace
 
     own = check_airspace(CheckContext(None, flight, airspace=sa.airspace))
@@ -190,5 +215,6 @@ def airspace_document(sa: ScenarioAirspace | None, flight, geodetic: bool, energ
         "skipped": [{"id": sid, "distance_to_allowed_m": round(float(d), 1)} for sid, d in sa.skipped],
         "hover_points_moved": sa.moved,
         "out_of_reach": list(sa.out_of_reach),
+        "zones_planned": len(sa.airspace.zones),
         "detour_m": [round(float(d), 1) for d in sa.detour_m],
     }

@@ -152,7 +152,7 @@ def build_scenario(sensors_path, options: PlanOptions, settings: Settings) -> Sc
         frame, xy, depot = None, sensors.coords, home
     airspace = None
     if options.no_fly or options.fence is not None:
-        from gcs.mission.airspace_stage import OUT_OF_REACH_M, load_airspace, refuse_unreachable
+        from gcs.mission.airspace_stage import OUT_OF_REACH_M, load_airspace, narrow, refuse_unreachable
 
         a, b = home
         airspace = load_airspace(options.no_fly, options.fence, options.zone_buffer_m, frame, depot,
@@ -163,6 +163,7 @@ def build_scenario(sensors_path, options: PlanOptions, settings: Settings) -> Sc
                             "vehicles' fence): " + ", ".join(repr(n) for n in airspace.out_of_reach[:5]) +
                             (", ..." if len(airspace.out_of_reach) > 5 else ""))
         reach = 0.0 if options.visit_all else settings.params.radius
+        airspace = narrow(airspace, xy, depot, reach, settings.params.d_min_m)
         keep, airspace = refuse_unreachable(airspace, sensors, xy, reach, depot, options.skip_unreachable)
         if len(keep) < sensors.n:
             sensors, xy = _subset(sensors, keep), xy[keep]

@@ -76,3 +76,21 @@ def test_a_sensor_outside_the_fence_is_blamed_on_the_fence_and_one_in_a_zone_on_
     zones = _zones(tmp_path, _square(lon, lat + 0.01, 0.005))
     said = plan([("in", lat, lon + 0.002), ("zoned", lat + 0.007, lon)], "--no-fly", zones, "--fence", fence)
     assert "--no-fly: sensor 'zoned' (inside keep-out zone 'z0')" in said
+
+
+def test_zones_no_route_comes_near_leave_the_plan_as_without_them(tmp_path):
+    """A file of far zones (30-60 km off) is left out of planning: the plan is the zone-free one (the airspace
+    fit used to re-plan it: 430.2 s became 428.7 s here, 507.2 s became 573.6 s on another field, and 300 such
+    zones took 1.2 GB and minutes), the zones still go to the fence."""
+    from gcs.mission.planning import PlanOptions, plan_mission
+
+    lat, lon = HOME
+    sensors = tmp_path / "s.csv"
+    sensors.write_text("id,lat,lon,data_mbit\n" + "".join(
+        f"s{i},{lat + 0.006 * ((i * 7) % 5 - 2)},{lon + 0.008 * ((i * 3) % 5 - 2)},{2 + i}\n" for i in range(10)))
+    zones = _zones(tmp_path, *[_square(lon + 0.4 * (i + 1), lat, 0.01) for i in range(2)])
+    base = PlanOptions(uavs=2, home=HOME)
+    with_zones = plan_mission(sensors, None, PlanOptions(uavs=2, home=HOME, no_fly=(str(zones),)))
+    without = plan_mission(sensors, None, base)
+    assert with_zones.document["airspace"]["zones_planned"] == 0 and len(with_zones.document["airspace"]["zones"]) == 2
+    assert with_zones.document["completion_time_s"] == without.document["completion_time_s"]

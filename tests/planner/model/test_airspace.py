@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 from hypothesis import example, given, settings, strategies as st
-from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
 
 from planner.model.airspace import Airspace, Zone, _polygons, clear_legs
+from planner.model.zone_relevance import relevant_zones
 
 
 def _square(cx, cy, h, name="z"):
@@ -137,3 +138,35 @@ def test_clear_legs_names_the_drone_and_the_leg():
 
     a = Airspace((_square(0, 0, 100),), None, buffer_m=20)
     assert clear_legs(a, P) == [(1, 1), (1, 2)]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.floats(-3000, 3000), st.floats(-3000, 3000), st.floats(30, 400)), min_size=1,
+                max_size=10), st.integers(0, 10_000))
+def test_zones_left_out_by_relevant_zones_change_no_shortest_path(squares, seed):
+    """Paths between seed points with only the relevant zones equal those with all zones, and stay clear of
+    all of them (the convex-hull argument of relevant_zones)."""
+    rng = np.random.default_rng(seed)
+    zones = tuple(_square(x, y, s) for x, y, s in squares)
+    full = Airspace(zones, None, buffer_m=15)
+    pts = rng.uniform(-800, 800, (4, 2))
+    pts = np.array([p for p in pts if full.point_free(p) and full.free.covers(Point(*p))])
+    if len(pts) < 2:
+        return
+    keep = relevant_zones(zones, None, MultiPoint(pts).buffer(50), 15)
+    part = Airspace(tuple(zones[i] for i in keep), None, buffer_m=15)
+    d_full, d_part = full.distances(pts), part.distances(pts)
+    assert np.allclose(d_full, d_part, rtol=1e-9, atol=1e-6, equal_nan=True)
+    for i in range(len(pts) - 1):
+        if np.isfinite(d_part[i, i + 1]):
+            assert full.polyline_clear(part.path(pts[i], pts[i + 1]))
+
+
+def test_relevant_zones_drops_zones_no_route_comes_near_and_follows_a_chain_of_zones():
+    near, far = _square(300, 0, 50), _square(50_000, 0, 500)
+    wall = Zone("wall", box(600, -5000, 700, 5000))  # routes round the near zone stay west of x = 350 ...
+    beyond = _square(800, 4000, 200)  # ... but the wall's detour reaches this one's buffer: kept
+    keep = relevant_zones((near, far, wall, beyond), None, MultiPoint([(0, 0), (1200, 0)]).buffer(10), 20)
+    assert keep == (0, 2, 3)
+    fence = box(-1000, -1000, 1000, 1000)
+    assert relevant_zones((near, far), fence, Point(0, 0).buffer(10), 20) == (0,)
