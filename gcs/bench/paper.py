@@ -148,7 +148,9 @@ def figure_to_csv(figure: int, seeds: int, algorithms, out_dir, *, data_mbit: fl
 
     from gcs.bench.sweep import SweepJournal
 
-    journal = SweepJournal(Path(out_dir) / f"figure{figure}.csv", CSV_COLUMNS, resume=resume)
+    # the CSV has no data-size column: the record keeps a resume at another --data-mbit from mixing its rows in
+    journal = SweepJournal(Path(out_dir) / f"figure{figure}.csv", CSV_COLUMNS, resume=resume,
+                           options={"--data-mbit": float(data_mbit)})
     done = {task_of(r, data_mbit): r for r in map(from_csv, journal.rows())}
     try:
         runs = run_figure(figure, seeds, algorithms, data_mbit=data_mbit, jobs=jobs, scheduler=scheduler,

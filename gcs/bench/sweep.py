@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from pathlib import Path
 
 from gcs import atomic
@@ -63,11 +64,19 @@ class SweepJournal:
     the whole sweep in spec order. An interrupted sweep therefore leaves a valid CSV of the rows it finished; with ``resume`` those rows
     are read back (``rows``) and the file is appended to. A CSV whose header is not ``columns`` is refused
     rather than mixed.
+
+    ``options`` are the run's settings that change a row's values but are not in its columns or its spec key
+    (``--data-mbit`` of the paper bench, the sensors file of the fading bench, ...), as {option name: JSON value}.
+    They are recorded beside the CSV (``options_path``: figure5.csv -> figure5.options.json) when its first row
+    is written, and a resume whose options differ, or of rows with no record, is refused naming the option:
+    rows of two settings are never mixed in one CSV.
     """
 
-    def __init__(self, path, columns, *, resume: bool = False):
+    def __init__(self, path, columns, *, resume: bool = False, options: dict | None = None):
         self.path = Path(path)
         self.columns = tuple(columns)
+        # through JSON once, so that what is compared is what a record holds (tuples as lists, ...)
+        self.options = None if options is None else json.loads(json.dumps(options, sort_keys=True))
         self._rows: list[dict] = []
         if resume and self.path.exists():
             with self.path.open(newline="") as fh:
@@ -76,13 +85,42 @@ class SweepJournal:
                     raise GcsInputError(f"has columns {reader.fieldnames}, not {list(self.columns)}; cannot resume "
                                         "into it", file=self.path, field="--resume")
                 self._rows = [r for r in reader if None not in r.values()]  # a torn last line is run again
+            if self._rows and self.options is not None:
+                self._check_options()
         self._fh = None
         self._writer = None
 
+    @property
+    def options_path(self) -> Path:
+        return self.path.with_suffix(".options.json")
+
+    def _check_options(self) -> None:
+        """Refuse to resume rows run with other options (or with none recorded) than this run's."""
+        try:
+            recorded = json.loads(self.options_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            recorded = None
+        if not isinstance(recorded, dict):
+            raise GcsInputError(f"has no record of the options its rows were run with ({self.options_path.name}); "
+                                "cannot resume into it (run without --resume to start afresh)", file=self.path,
+                                field="--resume")
+        for name in sorted(set(recorded) | set(self.options)):
+            if recorded.get(name) != self.options.get(name):
+                raise GcsInputError(f"its rows were run with {name} {json.dumps(recorded.get(name))}, not "
+                                    f"{json.dumps(self.options.get(name))}; cannot resume into it (run without "
+                                    "--resume to start afresh)", file=self.path, field="--resume")
+
+    def _record(self) -> None:
+        if self.options is not None:
+            atomic.write_text(self.options_path, json.dumps(self.options, indent=2, sort_keys=True) + "\n")
+
     def _open(self):
-        """On the first finished row: (re)write the header and the rows kept, then append from there. Nothing
-        is written before a row exists, so a sweep refused at the start leaves no file behind."""
+        """On the first finished row: (re)write the header and the rows kept, then the options record, then
+        append from there. Nothing is written before a row exists, so a sweep refused at the start leaves no
+        file behind. The CSV goes first: interrupted between the two, it holds no row of the new options
+        that a stale record could vouch for (its kept rows passed ``_check_options``, or there are none)."""
         atomic.write_text(self.path, self._text(self._rows))  # also drops a torn last line
+        self._record()
         self._fh = self.path.open("a", newline="")
         self._writer = csv.writer(self._fh, lineterminator="\n")
 
@@ -106,9 +144,12 @@ class SweepJournal:
         self._fh.flush()
 
     def finish(self, text: str) -> Path:
-        """Replace the CSV atomically with the whole sweep (``text`` includes the header)."""
+        """Replace the CSV atomically with the whole sweep (``text`` includes the header), and record its
+        options."""
         self.close()
-        return atomic.write_text(self.path, text)
+        path = atomic.write_text(self.path, text)
+        self._record()
+        return path
 
     def close(self) -> None:
         if self._fh is not None:

@@ -38,6 +38,16 @@ def _sizes(text: str) -> list:
     return out
 
 
+def _row_options(sensors_path, uavs, margin, outage_eps, cap_s, template) -> dict:
+    """What a fading.csv row depends on beyond its key (data, shadowing, policy, seed): the field (by its bytes,
+    so an edited file is not resumed into, a moved one is) and the plan's and policies' settings."""
+    import hashlib
+
+    return {"--sensors (sha256)": hashlib.sha256(Path(sensors_path).read_bytes()).hexdigest(),
+            "--uavs": uavs, "--margin": margin, "--outage-eps": outage_eps, "--adaptive-cap-s": cap_s,
+            "--template": template}
+
+
 @click.command()
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True, help="Fading seeds per case.")
 @click.option("--sensors", "sensors_path", type=click.Path(exists=True, dir_okay=False),
@@ -87,7 +97,8 @@ def fading(seeds, sensors_path, uavs, data_text, shadow_text, policies, margin, 
         from gcs.bench.sweep import SweepJournal
 
         Path(out_dir).mkdir(parents=True, exist_ok=True)
-        journal = SweepJournal(Path(out_dir) / "fading.csv", [f.name for f in fields(FadingRow)], resume=resume)
+        journal = SweepJournal(Path(out_dir) / "fading.csv", [f.name for f in fields(FadingRow)], resume=resume,
+                               options=_row_options(sensors_path, uavs, margin, outage_eps, cap_s, template))
         done = {row_key(r): r for r in map(row_from_csv, journal.rows())}
     show = sys.stderr.isatty() and not as_json
     bar = click.progressbar(length=len(cases), label="fading plans", file=sys.stderr) if show else None

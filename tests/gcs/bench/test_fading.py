@@ -89,3 +89,19 @@ def test_resume_without_out_and_jobs_with_scheduler_are_refused(tmp_path):
     res = CliRunner().invoke(main, ["bench", "fading", "--sensors", str(path), "--jobs", "2", "--scheduler",
                                     "tcp://127.0.0.1:1"])
     assert res.exit_code == 2 and "gcs: error: --jobs" in res.output
+
+
+def test_a_resume_with_another_field_or_setting_is_refused_not_mixed(tmp_path):
+    """fading.csv rows are keyed by (data, shadowing, policy, seed) only: a resume with another -k, margin or
+    sensors file used to keep the old rows as the new setting's."""
+    path = tmp_path / "s.csv"
+    path.write_text(SENSORS_CSV)
+    args = ["bench", "fading", "--sensors", str(path), "--seeds", "1", "--data", "file", "--shadowing-db", "0",
+            "--policies", "ergodic", "--jobs", "1", "--out", str(tmp_path / "out"), "--json"]
+    runner = CliRunner()
+    assert runner.invoke(main, args + ["-k", "1"]).exit_code == 0
+    res = runner.invoke(main, args + ["-k", "2", "--resume"])
+    assert res.exit_code == 2 and "its rows were run with --uavs 1, not 2" in res.output
+    path.write_text(SENSORS_CSV.replace("\n", "\n", 1) + "\n")  # same sensors, other bytes: refused too
+    res = runner.invoke(main, args + ["-k", "1", "--resume"])
+    assert res.exit_code == 2 and "--sensors (sha256)" in res.output

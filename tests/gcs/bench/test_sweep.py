@@ -90,3 +90,32 @@ def test_bench_compare_resumes_both_csvs(tmp_path, monkeypatch):
         assert [r["algorithm"] for r in again] == [r["algorithm"] for r in rows]
         assert again[0]["completion_time_s"] == "9.999"
         assert [r["completion_time_s"] for r in again[2:]] == [r["completion_time_s"] for r in rows[2:]]
+
+
+def test_journal_refuses_to_resume_rows_of_other_options_or_of_none_recorded(tmp_path):
+    path = tmp_path / "s.csv"
+    j = SweepJournal(path, ("a",), options={"--data-mbit": 2.0})
+    j.append([1])
+    j.close()
+    assert SweepJournal(path, ("a",), resume=True, options={"--data-mbit": 2.0}).rows() == [{"a": "1"}]
+    with pytest.raises(GcsInputError, match=r"s\.csv: --resume: its rows were run with --data-mbit 2\.0, not 50"):
+        SweepJournal(path, ("a",), resume=True, options={"--data-mbit": 50.0})
+    (tmp_path / "s.options.json").unlink()
+    with pytest.raises(GcsInputError, match="no record of the options"):
+        SweepJournal(path, ("a",), resume=True, options={"--data-mbit": 2.0})
+    path.write_text("a\n")  # no row to keep: nothing can be mixed, the sweep starts afresh
+    assert SweepJournal(path, ("a",), resume=True, options={"--data-mbit": 9.0}).rows() == []
+
+
+def test_bench_paper_resume_at_another_data_size_is_refused_not_mixed(tmp_path):
+    """The CSV has no data-size column: resuming at another --data-mbit used to keep the old rows as if they
+    were the new size's."""
+    args = ["bench", "paper", "--figure", "5", "--seeds", "1", "--algorithms", "FHF", "--jobs", "1",
+            "--out", str(tmp_path), "--json"]
+    assert CliRunner().invoke(main, args + ["--data-mbit", "2"]).exit_code == 0
+    before = (tmp_path / "figure5.csv").read_text()
+    res = CliRunner().invoke(main, args + ["--data-mbit", "50", "--resume"])
+    assert res.exit_code == 2, res.output
+    assert "figure5.csv: --resume: its rows were run with --data-mbit 2.0, not 50.0" in res.output
+    assert (tmp_path / "figure5.csv").read_text() == before  # nothing rewritten
+    assert CliRunner().invoke(main, args + ["--data-mbit", "2", "--resume"]).exit_code == 0
