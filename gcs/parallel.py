@@ -18,7 +18,7 @@ import os
 
 from gcs.errors import GcsInputError
 
-__all__ = ["executor", "default_jobs", "check_backend", "RETRIES", "INSTALL_HINT"]
+__all__ = ["executor", "process_pool", "default_jobs", "check_backend", "RETRIES", "INSTALL_HINT"]
 
 #: Times Dask re-runs a task whose worker died or which raised (a lost worker does not count against
 #: ``distributed.scheduler.allowed-failures`` retries of a deterministic error more than this).
@@ -50,6 +50,38 @@ def check_backend(jobs: int | None, scheduler: str | None) -> None:
         raise GcsInputError(INSTALL_HINT, field="--scheduler") from None
 
 
+#: Linux prctl(2) option: the signal a process gets when the thread that created it ends.
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Pool worker initializer: end this worker when the process that started it dies. A pool's workers
+    otherwise outlive a parent that was killed (SIGKILL, or SIGTERM, whose default action skips the pool's
+    shutdown), idle but holding memory, since each keeps its own copy of the task queue's write end open and
+    never sees it close. Ctrl-C reaches the whole process group and needs no help."""
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: workers may outlive a killed parent, as before
+        return
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def process_pool(jobs: int, *, spawn: bool = False):
+    """A ``ProcessPoolExecutor`` of ``jobs`` workers that end with this process (``_die_with_parent``);
+    ``spawn`` starts them fresh rather than forked (for callers holding threads and locks, e.g. MAVSDK's)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("spawn") if spawn else None
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_die_with_parent,
+                               initargs=(os.getpid(),))
+
+
 class _Inline:
     """jobs = 1: no pool, no pickling; exceptions surface with their own traceback."""
 
@@ -60,21 +92,28 @@ class _Inline:
 
 
 class _Pool:
-    def __init__(self, jobs: int):
-        from concurrent.futures import ProcessPoolExecutor
+    """Up to ``jobs`` local processes, started at the first ``map`` and no more than it has items: a fork pool
+    starts all its workers at once, so ``--jobs 64`` for 5 files would fork 59 processes that never work."""
 
-        self.pool = ProcessPoolExecutor(max_workers=jobs)
+    def __init__(self, jobs: int):
+        self.jobs = jobs
+        self.pool = None
 
     def map_unordered(self, fn, items, keys=None):
         from concurrent.futures import as_completed
 
         keys = list(range(len(items)) if keys is None else keys)
+        if not items:
+            return
+        if self.pool is None:
+            self.pool = process_pool(min(self.jobs, len(items)))
         futures = {self.pool.submit(fn, item): key for key, item in zip(keys, items)}
         for fut in as_completed(futures):
             yield futures[fut], fut.result()
 
     def close(self):
-        self.pool.shutdown(cancel_futures=True)
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
 
 
 class _Dask:

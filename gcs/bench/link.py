@@ -236,13 +236,14 @@ def _outcomes(tasks, jobs: int | None, on_crash: Callable[[int], None] | None = 
         for i, task in enumerate(tasks):
             yield i, _run_task(task)
         return
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
+
+    from gcs.parallel import process_pool
 
     pending = set(range(len(tasks)))
     for restart in range(_POOL_RESTARTS + 1):
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with process_pool(jobs, spawn=True) as pool:
             futures = {pool.submit(_run_task, tasks[i]): i for i in sorted(pending)}
             try:
                 for future in as_completed(futures):

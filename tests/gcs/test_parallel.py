@@ -43,3 +43,55 @@ def test_sectors_on_a_pool_give_the_sequential_plan(monkeypatch):
     assert pooled.completion_time_s == alone.completion_time_s
     assert [[tuple(s.xy) for s in r.stops] for r in pooled.routes] == [[tuple(s.xy) for s in r.stops]
                                                                         for r in alone.routes]
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as fh:
+            return [int(c) for c in fh.read().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="prctl(PR_SET_PDEATHSIG) is Linux's")
+def test_pool_workers_end_with_a_killed_parent_and_no_more_start_than_items():
+    """A SIGKILLed (or SIGTERMed) `gcs bench ... --jobs N` used to leave its N pool workers running forever."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = ("import time\nfrom gcs.parallel import executor\n"
+              "with executor(jobs=8) as ex:\n    ex.map(time.sleep, [60, 60])\n")
+    parent = subprocess.Popen([sys.executable, "-c", script])
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 30
+        while len(workers) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+            workers = _children(parent.pid)
+        assert len(workers) == 2  # 2 items: 2 workers, not 8
+        time.sleep(0.3)
+        assert _children(parent.pid) == workers
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + 10
+        while any(map(_alive, workers)) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(map(_alive, workers))
+    finally:
+        parent.kill()
+        for w in workers:
+            try:
+                os.kill(w, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
