@@ -172,3 +172,28 @@ def test_waypoints_files_load_in_mavwp_with_the_same_hovers(ardupilot):
         for it, w in zip(route, u["waypoints"]):
             assert it.x == pytest.approx(w["lat"], abs=1e-7) and it.y == pytest.approx(w["lon"], abs=1e-7)
         assert len(route) == len(u["waypoints"])
+
+
+def test_dumps_is_the_same_json_with_a_row_per_slot():
+    """A heavy-data plan has thousands of collection slots; indent=2 spread each over 14 lines (5.6 MB for
+    50 Mbit, n = 120, --template paper). Now each slot, waypoint or pair is one line of the same JSON value."""
+    import json
+    import math
+
+    from gcs.mission.plan_json import dumps
+
+    slot = {"kind": "leg", "leg": 1, "to_waypoint": None, "from_m": 0.0, "to_m": 6.136, "sensor": "s8é",
+            "sensor_index": 8, "start_s": 28.693, "end_s": 28.815, "duration_s": 0.123, "distance_m": 493.5,
+            "planned_mbit": 0.110253}
+    doc = {"completion_time_s": 1.5, "home": {"lat": -41.29, "lon": 174.78}, "warnings": [], "checks": {},
+           "drones": [1, 2], "nan": math.nan, "keys": {1: "int key", True: "bool key", None: "none key"},
+           "uavs": [{"id": 1, "waypoints": [{"lat": 1.0, "sensors": ["a", 3]}, {}],
+                     "sorties": [[1, 2], [{"deep": [1]}]]}],
+           "collection": {"uavs": [{"id": 1, "schedule": [dict(slot, leg=i) for i in range(1000)]}]}}
+    text = dumps(doc)
+    assert text.endswith("}\n")
+    assert json.dumps(json.loads(text)) == json.dumps(json.loads(json.dumps(doc, indent=2, ensure_ascii=False)))
+    lines = text.splitlines()
+    assert len(lines) < 1000 + 60  # one line per slot (indent=2: over 14,000)
+    assert '      {"kind": "leg", "leg": 7, "to_waypoint": null,' in text and "s8é" in text
+    assert len(text) < 0.7 * len(json.dumps(doc, indent=2, ensure_ascii=False))
