@@ -209,15 +209,43 @@ def _one_run(case: LinkCase, folder: Path, seed: int, method: str, timeout_s: fl
 
 
 def _run_task(task) -> RunOutcome:
-    """Top-level (picklable) wrapper of ``_one_run`` for the process pool and the Dask workers. A worker on
-    another machine does not see the caller's mission folder: it writes the same one (``_mission_folder`` is
-    deterministic) in a directory of its own."""
-    case, folder, seed, method, timeout_s, via, retry_timeout_s = task
-    if not (Path(folder) / "plan.json").exists():
-        import tempfile
+    """Top-level (picklable) wrapper of ``_one_run`` for the process pool and the Dask workers."""
+    case, folder, files, seed, method, timeout_s, via, retry_timeout_s = task
+    return _one_run(case, _materialise(folder, files), seed, method, timeout_s, via, retry_timeout_s)
 
-        folder = _mission_folder(Path(tempfile.mkdtemp(prefix="gcs-bench-link-")), case.items, case.firmware)
-    return _one_run(case, folder, seed, method, timeout_s, via, retry_timeout_s)
+
+def _folder_files(folder: Path) -> tuple:
+    """A mission folder as (name, bytes) pairs: sent with each run, so a worker elsewhere flies the same one."""
+    return tuple((p.name, p.read_bytes()) for p in sorted(Path(folder).iterdir()) if p.is_file())
+
+
+def _materialise(folder, files) -> Path:
+    """``folder`` where this machine sees it; elsewhere (a Dask worker on another machine) the caller's own
+    ``files``, in a folder named by their hash under the temporary directory, written once per machine and
+    shared by every run that needs it. (A remote worker used to rebuild the mission from its own templates in a
+    new temporary folder for every run: a folder left behind per run, the item search again each time, and a
+    mission from the worker's gcs, which need not be the caller's.)"""
+    import hashlib
+    import os
+    import shutil
+    import tempfile
+
+    folder = Path(folder)
+    if (folder / "plan.json").exists():
+        return folder
+    digest = hashlib.sha256()
+    for name, data in files:
+        digest.update(f"{name}\0{len(data)}\0".encode() + data)
+    target = Path(tempfile.gettempdir()) / f"gcs-bench-link-{digest.hexdigest()[:24]}"
+    if not (target / "plan.json").exists():
+        new = Path(tempfile.mkdtemp(prefix=f"{target.name}.new-", dir=target.parent))
+        for name, data in files:
+            (new / name).write_bytes(data)
+        try:
+            os.replace(new, target)  # whole or not at all: a run never sees a half-written folder
+        except OSError:  # another process on this machine put it there first
+            shutil.rmtree(new, ignore_errors=True)
+    return target
 
 
 def _outcomes(tasks, jobs: int | None, on_crash: Callable[[int], None] | None = None, scheduler: str | None = None):
@@ -281,9 +309,10 @@ def run_link_bench(cases, *, runs: int = 3, methods=("ours", "mavsdk", "start"),
     tasks, keys = [], []
     for c, case in enumerate(cases):
         folder = _mission_folder(Path(workdir), case.items, case.firmware)
+        files = _folder_files(folder)
         for method in methods:
             for r in range(runs):
-                tasks.append((case, folder, seed + r, method, timeout_s, via, retry_timeout_s))
+                tasks.append((case, folder, files, seed + r, method, timeout_s, via, retry_timeout_s))
                 keys.append((c, method, r))
     outcomes: dict[tuple, RunOutcome] = {}
     done = 0

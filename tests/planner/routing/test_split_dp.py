@@ -3,6 +3,7 @@
 import itertools
 
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from planner.routing.split_dp import segment_costs, split_tour
@@ -66,3 +67,21 @@ def test_rounding_on_a_collinear_stop_keeps_one_route():
     xy = np.array([[-219.851, 949.386], [250.523, 387.246], [121.59908408220859, 187.9618195315358]])
     res = split_tour(xy, [0.0, 0.0], np.zeros(3), 1, 10.0)
     assert res.cuts == (0,)
+
+
+def test_a_tour_doubling_back_along_a_line_is_never_cut_into_more_than_k_routes():
+    """Collinear stops, the last between the others: c(0, 1) = c(0, 2) exactly, but rounding put c(0, 1) one ulp
+    above the single route's cost, and k = 1 came back with 2 routes (GCS at n = 1,000, k = 10, seed 5 then
+    failed in a sector: "2 routes for 1 drones")."""
+    a, b, c, ang = 88.93564024627199, 523.43472739492, 515.5888440421108, 3.5901844413707793
+    depot = np.array([-493.59111733568983, 272.64920122538865])
+    xy = depot + np.outer([a, b, c], [np.cos(ang), np.sin(ang)])
+    res = split_tour(xy, depot, np.zeros(3), 1, 10.0)
+    assert res.cuts == (0,) and res.max_cost == pytest.approx(2 * b / 10.0)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        lo, hi = sorted(rng.uniform(0, 1000, 2))
+        u = rng.uniform(0, 2 * np.pi)
+        pts = depot + np.outer([lo, hi, rng.uniform(lo, hi), rng.uniform(0, lo)], [np.cos(u), np.sin(u)])
+        for k in (1, 2, 3):
+            assert len(split_tour(pts, depot, np.zeros(4), k, 10.0).cuts) <= k
