@@ -116,12 +116,40 @@ class _Pool:
             self.pool.shutdown(cancel_futures=True)
 
 
+def _probe(address: str) -> None:
+    """Refuse at once, in one line, a scheduler address that is malformed or where nothing listens (tcp, tls).
+    ``Client`` would first wait ``CONNECT_TIMEOUT_S`` for it, and a client it failed to make then spends 40 s
+    more closing itself on garbage collection and prints a traceback ("Exception ignored in Client.__del__")."""
+    import socket
+
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme not in ("tcp", "tls"):
+            return  # another transport (inproc, ucx): Client tells
+        host, port = parse_host_port(location)
+    except ValueError as exc:
+        raise GcsInputError(f"not a scheduler address: {address!r} ({exc}; expected tcp://host:8786)",
+                            field="--scheduler") from None
+    if not 0 < int(port) < 65536:
+        raise GcsInputError(f"not a scheduler address: {address!r} (port {port} is not in 1-65535)",
+                            field="--scheduler")
+    try:
+        with socket.create_connection((host or "127.0.0.1", int(port)), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise GcsInputError(f"cannot reach the Dask scheduler at {address}: {exc.strerror or exc}",
+                            field="--scheduler") from None
+
+
 class _Dask:
     def __init__(self, address: str):
         try:
             from distributed import Client
         except ImportError:
             raise GcsInputError(INSTALL_HINT, field="--scheduler") from None
+        _probe(address)
         try:
             self.client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:

@@ -95,3 +95,26 @@ def test_pool_workers_end_with_a_killed_parent_and_no_more_start_than_items():
                 os.kill(w, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+@pytest.mark.parametrize("address, says", [
+    (None, "cannot reach the Dask scheduler at tcp://127.0.0.1:"),  # a port nothing listens on
+    ("notaurl", "missing port number"), ("tcp://[::1", "not a scheduler address"),
+    ("tcp://127.0.0.1:99999", "not in 1-65535"), ("tcp://no-such-host.invalid:8786", "cannot reach")])
+def test_a_scheduler_nobody_answers_at_is_refused_at_once_in_one_line(address, says):
+    """It took 20 s (the connect timeout) and, for a malformed address, a 40 s wait and a traceback from the
+    failed Client's __del__ after the error line."""
+    import socket
+    import time
+
+    pytest.importorskip("distributed")
+    if address is None:
+        with socket.socket() as sock:
+            sock.bind(("127.0.0.1", 0))
+            address = f"tcp://127.0.0.1:{sock.getsockname()[1]}"
+    t0 = time.monotonic()
+    with pytest.raises(GcsInputError, match="--scheduler") as err:
+        with executor(scheduler=address):
+            pass
+    assert says in str(err.value) and "\n" not in str(err.value)
+    assert time.monotonic() - t0 < 5.0
