@@ -30,12 +30,19 @@ def separation_row(sensors_path, uavs: int, template: str, seed: int = 0, algori
     from planner.algorithms import solve
     from planner.model.separation import separation
 
+    from gcs.mission.cruise import plan_at_fitting_cruise
     from gcs.mission.flight_plan import build_flight_plan, trajectories
-    from gcs.mission.planning import PlanOptions, build_scenario, make_plan, resolve_settings
+    from gcs.mission.planning import PlanOptions, build_scenario, resolve_settings
 
     options = PlanOptions(uavs=int(uavs), template=template, seed=int(seed), algorithm=algorithm)
     settings = resolve_settings(options)
     scenario = build_scenario(sensors_path, options, settings)
+    start = time.perf_counter()
+    # as gcs plan plans it: where the template's cruise cannot carry a drone to its farthest stop, at the speed
+    # that carries it farthest (gcs.mission.cruise); make_plan alone raised EnergyShortfall there (px4, seed 3)
+    planned = plan_at_fitting_cruise(sensors_path, scenario, settings, options)
+    plan_s = time.perf_counter() - start
+    settings, scenario = planned.settings, planned.scenario  # the shared-home plan flies at the same speed
     params = settings.params
 
     raw = solve(scenario.problem, settings.algorithm, seed=int(seed))
@@ -48,9 +55,6 @@ def separation_row(sensors_path, uavs: int, template: str, seed: int = 0, algori
         error = None
         sep0 = separation(trajectories(shared), params.d_min_m, params.d_min_vertical_m)
 
-    start = time.perf_counter()
-    planned = make_plan(scenario, settings, options)
-    plan_s = time.perf_counter() - start
     doc = planned.document
     lay = doc["separation"]["layout"]
     t1 = planned.completion_time_s

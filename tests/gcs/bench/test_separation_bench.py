@@ -32,3 +32,14 @@ def test_cli_prints_json_rows(tmp_path):
     assert result.exit_code == 0, result.output
     rows = json.loads(result.stdout)
     assert [(r["scenario"], r["uavs"], r["template"]) for r in rows] == [("near.csv", 2, "paper")]
+
+
+def test_a_field_beyond_the_cruise_s_reach_is_benched_at_the_speed_gcs_plan_flies():
+    """examples/sensors.csv on px4-multicopter, seed 3, k = 2: a stop 2.6 km from its pad is out of one
+    battery's reach at the 5 m/s cruise. gcs plan flies it at the airframe's farthest-reaching speed, but the
+    bench called make_plan at the cruise and died with EnergyShortfall (a traceback, the whole bench lost)."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[3] / "examples" / "sensors.csv"
+    row = separation_row(path, 2, "px4-multicopter", 3)
+    assert row["checks_ok"] and row["shared_error"] is None and row["T_separated_s"] > 0
