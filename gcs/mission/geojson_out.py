@@ -14,8 +14,27 @@ import numpy as np
 __all__ = ["plan_geojson", "plan_geojson_text", "split_antimeridian"]
 
 
+def _on_their_side(lonlat: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """A point exactly on the antimeridian is at +180 and -180 alike: write it with the sign of the points
+    around it (the one before, else the one after; a line all on it takes its first point's), so that the line
+    is cut only where it crosses. A pad at
+    longitude 180 (written -180 after wrapping) otherwise made a zero-length piece [-180, -180] beside a
+    neighbour at 179.99, which RFC 7946 readers (shapely, GDAL) refuse as an invalid LineString."""
+    lons = [lon for lon, _ in lonlat]
+    out = list(lonlat)
+    for i, (lon, lat) in enumerate(lonlat):
+        if abs(lon) != 180.0:
+            continue
+        near = [x for x in lons[i - 1::-1] if abs(x) != 180.0] if i else []
+        near = near or [x for x in lons[i + 1:] if abs(x) != 180.0]
+        side = near[0] if near else lons[0]  # a line all on the antimeridian keeps its first point's sign
+        out[i] = (180.0 if side > 0 else -180.0, lat)
+    return out
+
+
 def split_antimeridian(lonlat: list[tuple[float, float]]) -> list[list[tuple[float, float]]]:
     """Cut a [lon, lat] polyline wherever a segment crosses +-180 degrees (a jump of more than 180)."""
+    lonlat = _on_their_side(lonlat)
     parts = [[lonlat[0]]]
     for (lon1, lat1), (lon2, lat2) in zip(lonlat, lonlat[1:]):
         if abs(lon2 - lon1) > 180.0:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings, strategies as st
 
 from gcs.cli import main
 from gcs.mission.geojson_out import split_antimeridian
@@ -156,6 +157,32 @@ def test_split_antimeridian():
     back = split_antimeridian([(-179.5, 5.0), (179.5, 7.0)])
     assert back[0][-1] == (-180.0, pytest.approx(6.0)) and back[1][0] == (180.0, pytest.approx(6.0))
     assert all(math.isfinite(c) for part in back for pt in part for c in pt)
+
+
+def test_a_pad_on_the_antimeridian_makes_no_zero_length_piece():
+    # home given as longitude 180 is written -180: the route home -> 179.997 ... -> home used to start and end
+    # with a [-180, -180] piece, an invalid LineString for shapely/GDAL
+    route = [(-180.0, -16.8), (179.997, -16.798), (179.99, -16.79), (-179.99, -16.79), (-180.0, -16.8)]
+    parts = split_antimeridian(route)
+    assert all(len(set(part)) >= 2 for part in parts)
+    assert parts == [[(180.0, -16.8), (179.997, -16.798), (179.99, -16.79), (180.0, -16.79)],
+                     [(-180.0, -16.79), (-179.99, -16.79), (-180.0, -16.8)]]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([-180.0, 180.0, 179.99, -179.99, 179.5, -179.5, 0.0]),
+                          st.floats(-80, 80)), min_size=2, max_size=8))
+def test_antimeridian_pieces_are_valid_lines(points):
+    import shapely.geometry as sg
+
+    parts = split_antimeridian(points)
+    for part in parts:
+        assert len(part) >= 2
+        assert all(abs(b[0] - a[0]) <= 180.0 for a, b in zip(part, part[1:]))  # never the long way round
+        if len(set(part)) >= 2:
+            assert sg.LineString(part).is_valid
+    # a piece of one point repeated only where the input itself stood still
+    assert all(len(set(part)) >= 2 for part in parts) or len({(abs(x), y) for x, y in points}) < len(points)
 
 
 def test_waypoints_files_load_in_mavwp_with_the_same_hovers(ardupilot):
