@@ -33,6 +33,8 @@ def parse_template(data: object, source: str = "<template>") -> Template:
             raise fail(field, "missing")
         values[field] = _check_type(data[field], kind, lambda why, f=field: fail(f, why))
 
+    if not values["name"].strip():  # type: ignore[union-attr]
+        raise fail("name", "must not be empty (plan.json and the table report it)")
     for field in ("cruise_speed_mps", "hover_speed_mps", "max_speed_mps", "default_altitude_m"):
         if not values[field] > 0:  # type: ignore[operator]
             raise fail(field, f"must be positive, not {values[field]}")

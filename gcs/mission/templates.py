@@ -250,7 +250,7 @@ def load_template(name_or_path: str | Path) -> Template:
     else:
         path = Path(name_or_path)
     try:
-        raw = path.read_text(encoding="utf-8")
+        raw = path.read_text(encoding="utf-8-sig")  # a BOM, as Windows editors write it, is not content
     except FileNotFoundError:
         raise TemplateError(f"{path}: template file not found") from None
     except (OSError, UnicodeDecodeError) as exc:

@@ -129,6 +129,15 @@ def test_user_template_by_path(tmp_path):
     assert load_template(path) == t
 
 
+def test_user_template_saved_with_a_bom(tmp_path):
+    # Windows editors (Notepad) save UTF-8 with a byte-order mark; the sensor reader accepts it, so does this
+    raw = _raw("ardupilot-copter")
+    raw["name"] = "notepad-quad"
+    path = tmp_path / "notepad.json"
+    path.write_text(json.dumps(raw), encoding="utf-8-sig")
+    assert load_template(str(path)).name == "notepad-quad"
+
+
 def test_user_template_in_toml(tmp_path):
     """The issue allows JSON or TOML: the same schema, NaN spelled ``nan``."""
     path = tmp_path / "quad.toml"
@@ -252,6 +261,7 @@ _BAD = [
     ("px4-multicopter", ("takeoff_mps",), 0, "takeoff_mps", "positive"),
     ("px4-multicopter", ("takeoff_alt_m",), -3, "takeoff_alt_m", ">= 0"),
     ("px4-multicopter", ("items",), [], "items", "object"),
+    ("ardupilot-copter", ("name",), "  ", "name", "empty"),
 ]
 
 
