@@ -132,8 +132,12 @@ def resolve_settings(options: PlanOptions) -> Settings:
     bad = [s for s in sys_ids if not 1 <= s <= 255]
     if bad:
         raise GcsInputError(f"MAVLink system id {bad[0]} is outside 1..255", field="--sys-id")
-    if options.time_budget_s is not None and not options.time_budget_s > 0:
-        raise GcsInputError(f"must be positive, not {options.time_budget_s}", field="--time-budget")
+    if options.time_budget_s is not None and not (math.isfinite(options.time_budget_s) and options.time_budget_s > 0):
+        # inf passed click's range and GCS's search then never stopped
+        raise GcsInputError(f"must be a positive, finite number of seconds, not {options.time_budget_s}",
+                            field="--time-budget")
+    if options.zone_buffer_m is not None and not (math.isfinite(options.zone_buffer_m) and options.zone_buffer_m >= 0):
+        raise GcsInputError(f"must be a number of metres >= 0, not {options.zone_buffer_m}", field="--zone-buffer")
     margin = float(options.margin)
     if not (math.isfinite(margin) and 0 <= margin <= 10):
         raise GcsInputError(f"must be a fraction in [0, 10], not {options.margin}", field="--margin")

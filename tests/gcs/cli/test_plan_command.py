@@ -285,6 +285,8 @@ REFUSALS = [
     ("lat,lon\n" + "".join(f"47.{i:02d},9.0\n" for i in range(40)), ["--algorithm", "opt"],
      "--algorithm: OPT: OPT is limited to"),
     (None, ["--altitude", "600"], "--altitude: altitude 600.0 m is above the link's range"),
+    (None, ["--time-budget", "inf"], "--time-budget: must be a positive, finite number"),  # used to run forever
+    (None, ["--zone-buffer", "nan"], "--zone-buffer: must be a number of metres >= 0, not nan"),
 ]
 
 
