@@ -98,7 +98,10 @@ def aco_tour(dist: np.ndarray, rng: np.random.Generator, settings: AcoSettings =
     floor = positive.min() * 1e-3 if len(positive) else 1.0
     eta_beta = (1.0 / np.maximum(dist, floor)) ** s.beta  # coincident nodes count as very close
     np.fill_diagonal(eta_beta, 0.0)
-    tau = np.full((n, n), s.ants / _nearest_neighbour_length(dist))
+    nn_length = _nearest_neighbour_length(dist)
+    if nn_length <= 0:  # every node at one spot (sensors all at the depot): every order is a zero-length tour,
+        return np.arange(n)  # and tau0 = ants / 0 would fill the pheromone with inf and the weights with NaN
+    tau = np.full((n, n), s.ants / nn_length)
     ants = np.arange(s.ants)
     best_tour, best_len = np.arange(n), tour_length(dist, np.arange(n))
     for _ in range(s.iterations):

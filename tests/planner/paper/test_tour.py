@@ -62,6 +62,15 @@ def test_aco_handles_coincident_nodes_and_tiny_inputs():
         assert aco_tour(distance_matrix(np.zeros((n, 2))), np.random.default_rng(0)).tolist() == list(range(n))
 
 
+def test_aco_with_every_node_at_one_spot_is_a_tour_without_nan(recwarn):
+    # SHP over sensors all placed at the depot: the nearest-neighbour length is 0 and tau0 = ants / 0 filled
+    # the pheromone with inf and the weights with NaN (RuntimeWarnings; the ants then walked node 0 only)
+    d = distance_matrix(np.zeros((7, 2)))
+    with np.errstate(all="raise"):
+        t = aco_tour(d, np.random.default_rng(0))
+    assert _is_tour(t, 7)
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 50), st.integers(0, 50)), min_size=1, max_size=8))
 def test_christofides_is_a_tour_within_three_halves_of_optimum(pts):
