@@ -14,7 +14,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 IO_MODULES = {"pymavlink", "mavsdk", "pyproj", "socket", "click", "urllib", "http", "requests", "subprocess",
-              "pathlib", "shutil", "tempfile", "csv", "json", "asyncio"}
+              "pathlib", "shutil", "tempfile", "csv", "json", "asyncio", "os", "io", "pickle", "shelve", "sqlite3",
+              "gzip", "zipfile", "tarfile", "mmap", "serial", "httpx", "aiohttp", "urllib3", "matplotlib", "folium",
+              "dask", "distributed"}
+#: Calls that read or write files whatever module they come from (``np.save``, ``Path.write_text``, ...).
+IO_CALLS = {"open", "save", "savez", "savez_compressed", "savetxt", "load", "loadtxt", "genfromtxt", "fromfile",
+            "tofile", "read_text", "write_text", "read_bytes", "write_bytes"}
+#: Issue 8: no module over 400 lines (aim for 300).
+MAX_MODULE_LINES = 400
 
 #: For each package (longest prefix wins): the first-party packages it may import. Third-party imports are
 #: free except where IO_MODULES applies.
@@ -89,9 +96,39 @@ def test_imports_run_one_way(path):
 def test_planner_does_no_io(path):
     for name in _imports(path):
         assert name.split(".")[0] not in IO_MODULES, f"{path.name} imports {name}"
-    tree = ast.parse(path.read_text())
-    calls = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
-    assert "open" not in calls, f"{path.name} calls open()"
+    assert not _io_calls(path), f"{path.name} calls {sorted(_io_calls(path))}"
+
+
+def _io_calls(path: Path) -> set[str]:
+    calls = set()
+    for n in ast.walk(ast.parse(path.read_text())):
+        if isinstance(n, ast.Call):
+            name = n.func.id if isinstance(n.func, ast.Name) else getattr(n.func, "attr", None)
+            if name in IO_CALLS and (isinstance(n.func, ast.Name) or name != "load" or _on_numpy(n.func)):
+                calls.add(name)
+    return calls
+
+
+def _on_numpy(func) -> bool:
+    """``np.load`` reads a file; ``something.load()`` elsewhere need not."""
+    return isinstance(func, ast.Attribute) and isinstance(func.value, ast.Name) and func.value.id in ("np", "numpy")
+
+
+@pytest.mark.parametrize("path", _sources(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_module_over_400_lines(path):
+    lines = len(path.read_text().splitlines())
+    assert lines <= MAX_MODULE_LINES, f"{path.relative_to(ROOT)} has {lines} lines: split it by job"
+
+
+def test_the_io_check_sees_file_writes_however_spelled(tmp_path):
+    sample = tmp_path / "sample.py"
+    for code in ("import os\n", "import numpy as np\nnp.save('x', 1)\n", "p.write_text('x')\n",
+                 "with open('x') as f:\n    pass\n", "np.loadtxt('x')\n"):
+        sample.write_text(code)
+        names = set(_imports(sample))
+        assert names & IO_MODULES or _io_calls(sample), code
+    sample.write_text("result = solver.load(problem)\n")  # a method named load is not file I/O
+    assert not _io_calls(sample)
 
 
 def test_the_check_sees_every_package():
