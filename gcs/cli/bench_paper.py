@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from gcs.cli.options import NumberRange
 from gcs.cli.sweep_options import resolve_jobs, sweep_options
 from gcs.errors import report_input_errors
 from planner.algorithms import PAPER_ALGORITHMS
@@ -35,7 +36,7 @@ def _algorithms(ctx, param, value):
               help="Folder for figureF.csv and figureF.png.")
 @click.option("--algorithms", callback=_algorithms, default="",
               help="Comma-separated subset (default: the paper's seven).")
-@click.option("--data-mbit", type=click.FloatRange(min=0, min_open=True), default=None,
+@click.option("--data-mbit", type=NumberRange(min=0, min_open=True, finite=True), default=None,
               help="Data per sensor in Mbit (default: the calibrated DEFAULT_DATA_MBIT).")
 @sweep_options
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")

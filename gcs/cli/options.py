@@ -23,12 +23,19 @@ __all__ = [
 
 class NumberRange(click.FloatRange):
     """``click.FloatRange`` that also refuses NaN: click's bounds are comparisons, which NaN passes, so
-    ``--battery-swap-s nan`` would be taken (and never swap). ``inf`` stays where the range allows it."""
+    ``--battery-swap-s nan`` would be taken (and never swap). ``inf`` stays where the range allows it, unless
+    ``finite`` (a quantity such as a data size, where inf is as meaningless as NaN)."""
+
+    def __init__(self, *args, finite: bool = False, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.finite = finite
 
     def convert(self, value, param, ctx):
         number = super().convert(value, param, ctx)
         if isinstance(number, float) and math.isnan(number):
             self.fail(f"{value!r} is not a number", param, ctx)
+        if self.finite and isinstance(number, float) and math.isinf(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
         return number
 
 

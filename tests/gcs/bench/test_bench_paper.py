@@ -44,3 +44,13 @@ def test_bench_paper_refuses_an_unknown_algorithm(tmp_path):
     assert result.exit_code == 2
     assert "NOPE" in result.output
     assert not (tmp_path / "b").exists()
+
+
+def test_bench_paper_refuses_a_data_size_that_is_not_a_number(tmp_path):
+    # click's FloatRange let nan and inf through: the sweep then died in a worker with a traceback (exit 1)
+    for value, words in (("nan", "not a number"), ("inf", "not a finite number")):
+        result = CliRunner().invoke(main, ["bench", "paper", "--figure", "5", "--seeds", "1",
+                                           "--data-mbit", value, "--out", str(tmp_path / "b")])
+        assert result.exit_code == 2, result.output
+        assert f"gcs: error: --data-mbit: '{value}' is {words}" in result.output
+        assert "Traceback" not in result.output and not (tmp_path / "b").exists()
