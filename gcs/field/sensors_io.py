@@ -3,7 +3,8 @@
 CSV: a header row, then one sensor per row. Position columns are ``lat``/``lon`` (also ``latitude``,
 ``longitude``, ``lng``) or, for simulation studies, ``x``/``y`` in metres. Optional: ``id`` (default: the row
 number, 1-based), ``data_mbit`` or ``data_bits`` (default: the caller's), ``hover_s``. Header names are matched
-case-insensitively; blank lines and lines starting with ``#`` are skipped. Line numbers in messages are the
+case-insensitively; blank lines and lines starting with ``#`` are skipped, and so are trailing separators
+(``lat,lon,``). Line numbers in messages are the
 file's own (an editor's), so the header is line 1 unless comments precede it.
 
 The separator is the header's: a comma, or, when the header has none, a semicolon or a tab (what a spreadsheet
@@ -200,6 +201,12 @@ def _read_csv(file: str, text: str) -> SensorSet:
         raise GcsInputError(f"malformed CSV: {exc}", file=file, line=rows.line_num) from None
     if header is None:
         raise GcsInputError("file is empty", file=file, line=1)
+    # Trailing separators (``lat,lon,``: what a spreadsheet writes after its last column) carry nothing: the
+    # unnamed columns at the header's end and blank cells past its named columns are dropped.
+    while header and not header[-1]:
+        header.pop()
+    records = [(line, cells[:len(header)] if not any(c.strip() for c in cells[len(header):]) else cells)
+               for line, cells in records]
     for i, h in enumerate(header):
         if not h:
             raise GcsInputError(f"empty column name (column {i + 1})", file=file, line=1, field=f"column {i + 1}")

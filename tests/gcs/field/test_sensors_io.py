@@ -208,3 +208,20 @@ def test_numbers_python_reads_but_a_user_did_not_write_are_refused(tmp_path, cel
 def test_unterminated_quote_is_named_as_such(tmp_path):
     err = _refused(_csv(tmp_path, 'lat,lon\n1,1\n"2,2\n3,3\n'))
     assert err.line is not None and "malformed CSV" in err.message
+
+
+def test_trailing_separators_are_not_columns(tmp_path):
+    # a spreadsheet's export: a separator after the last column, on the header and on some rows
+    s = read_sensors(_csv(tmp_path, "lat,lon,data_mbit,\n1,2,3,\n4,5,6\n7,8,9,,\n"))
+    np.testing.assert_allclose(s.coords, [[1, 2], [4, 5], [7, 8]])
+    np.testing.assert_allclose(s.data_bits, [3e6, 6e6, 9e6])
+
+
+@pytest.mark.parametrize("text,line,field", [
+    ("lat,,lon\n1,2,3\n", 1, "column 2"),  # an unnamed column inside the header
+    ("lat,lon\n1,2,3\n", 2, "row"),  # a value past the header's columns
+    ("lat,lon,\n1,2,x\n", 2, "row"),  # a value under a trailing separator
+])
+def test_unnamed_columns_with_values_are_still_refused(tmp_path, text, line, field):
+    err = _refused(_csv(tmp_path, text))
+    assert (err.line, err.field) == (line, field)
