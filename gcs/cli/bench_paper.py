@@ -21,6 +21,9 @@ def _algorithms(ctx, param, value):
     names = tuple(v.strip().upper() for v in value.split(",") if v.strip())
     from planner.algorithms import ALGORITHMS
 
+    if not names:  # "," or " ": an empty sweep wrote a header-only CSV and exited 0
+        raise click.BadParameter(f"names no algorithm; choose from {', '.join(ALGORITHMS)}")
+
     unknown = [n for n in names if n not in ALGORITHMS]
     if unknown:
         raise click.BadParameter(f"unknown algorithm {unknown[0]!r}; choose from {', '.join(ALGORITHMS)}")

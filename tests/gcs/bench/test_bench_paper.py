@@ -54,3 +54,10 @@ def test_bench_paper_refuses_a_data_size_that_is_not_a_number(tmp_path):
         assert result.exit_code == 2, result.output
         assert f"gcs: error: --data-mbit: '{value}' is {words}" in result.output
         assert "Traceback" not in result.output and not (tmp_path / "b").exists()
+
+
+def test_bench_paper_refuses_an_empty_algorithm_list(tmp_path):
+    result = CliRunner().invoke(main, ["bench", "paper", "--figure", "5", "--algorithms", " , ",
+                                       "--out", str(tmp_path / "b")])
+    assert result.exit_code == 2 and "--algorithms" in result.output and "no algorithm" in result.output
+    assert not (tmp_path / "b").exists()
