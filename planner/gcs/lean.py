@@ -3,6 +3,11 @@
 One cover chosen by a rule (sparse, stops on sensors within 0.8 r, when the data takes under ``SPARSE_BELOW_S``
 at the best rate; else a stop on every sensor), routed, allocated and shrunk once. No FLY run (its Algorithm 1
 cover is O(n^4)).
+
+No pass-through waypoints at the sensors' circles (``planner.gcs.crossings``): a large field is as fast as its
+slowest sector, and on the ones measured that sector gained nothing from them while the others multiplied
+their stops (``gcs bench scale``, n = 10,000, k = 10: 2,867 stops with the lean plan as first written,
+24,296 with the crossings, T 4209.4 s both; at n = 100,000 the peak memory went from 1.5 to 7.2 GB).
 """
 
 from __future__ import annotations
@@ -31,7 +36,10 @@ def lean_plan(problem: Problem, rng) -> Plan:
     res = allocate_routes(problem, plan, serve=Serve.ANY, cap_hover=False, balance=False)
     if res.ok and res.plan.completion_time_s <= plan.completion_time_s:
         plan = res.plan
-    return shrink_refine(problem, plan, rng, LEAN_EFFORT.routing_iterations, LEAN_EFFORT.rounds, REACH_FRAC)
+    # No circle-crossing waypoints here: only the sectors that do not set T gain from them (the LP's pieces),
+    # and on large fields they made the plan 8x the stops and 4.7x the memory (module docstring).
+    return shrink_refine(problem, plan, rng, LEAN_EFFORT.routing_iterations, LEAN_EFFORT.rounds, REACH_FRAC,
+                         crossings=False)
 
 
 def large_plan(problem: Problem, rng, time_budget_s: float | None, sector_map=None) -> Plan:

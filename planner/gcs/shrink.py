@@ -166,15 +166,19 @@ def repair_coverage(problem: Problem, routes_pos: list[list[np.ndarray]], routes
 
 
 def shrink_refine(problem: Problem, plan: Plan, rng, iterations: int, rounds: int,
-                  reach_frac: float = REACH_FRAC) -> Plan:
+                  reach_frac: float = REACH_FRAC, crossings: bool = True) -> Plan:
     """Shrink the routes (``shrink_routes``); re-route the kept stops on the LP's hover times and repair the
     path coverage the LP relied on (``repair_coverage``); allocate both the shrunk and the re-routed plan and
     keep the best while T improves.
 
     The kept stops' hover times came from an LP that also relied on fly-collection these routes may no longer
     have, so the routes' own T is not achievable: the LP's answer is compared with the best plan so far, never
-    with its input (``allocate_routes``)."""
+    with its input (``allocate_routes``).
+
+    ``crossings=False`` leaves out the circle-crossing waypoints (``planner.gcs.crossings``) even where they
+    pay: the lean sector plans of large fields (``planner.gcs.lean``) pass it."""
     best = plan
+    cross = with_crossings if crossings else (lambda _problem, _depot, stops: list(stops))
     for _ in range(rounds):
         shrunk, limit = shrink_routes(problem, best, reach_frac)
         kept_routes = [[s for _, s in r] for r in shrunk]
@@ -193,7 +197,7 @@ def shrink_refine(problem: Problem, plan: Plan, rng, iterations: int, rounds: in
             pos = [[xy[i].copy() for i in r] for r in order]
             st = [[stops[i] for i in r] for r in order]
             repair_coverage(problem, pos, st, limit)
-            built = [make_route(problem.depot_xy, with_crossings(problem, problem.depot_xy, [
+            built = [make_route(problem.depot_xy, cross(problem, problem.depot_xy, [
                 replace(s, x=float(p[0]), y=float(p[1])) for p, s in zip(pr, sr)]), problem.params.speed_mps)
                 for pr, sr in zip(pos, st)]
             res = allocate_routes(problem, make_plan(problem, "GCS", built), serve=Serve.ANY, cap_hover=False)

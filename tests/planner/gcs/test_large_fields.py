@@ -43,3 +43,20 @@ def test_look_ups_decide_as_the_dense_matrices(monkeypatch, n):
     assert local.completion_time_s == pytest.approx(dense.completion_time_s, rel=1e-9)
     assert [[tuple(s.xy) for s in r.stops] for r in local.routes] == [[tuple(s.xy) for s in r.stops]
                                                                       for r in dense.routes]
+
+
+def test_lean_sector_plans_carry_no_circle_crossings():
+    """Light data, where ``crossings_pay`` holds: the lean plan still places no pass-through waypoint on a
+    sensor's circle (they multiplied a large field's stops and memory for no gain in T; planner.gcs.lean)."""
+    from scipy.spatial import cKDTree
+
+    from planner.gcs.crossings import INSIDE, crossings_pay
+
+    problem = _field(400, 1, seed=2)
+    assert crossings_pay(problem)
+    plan = lean_plan(problem, np.random.default_rng(0))
+    check_plan(problem, plan)
+    xy = np.array([s.xy for r in plan.routes for s in r.stops])
+    d, _ = cKDTree(problem.sensors_xy).query(xy)
+    on_circle = np.abs(d - problem.radius * (1 - INSIDE)) < 1e-6 * problem.radius
+    assert xy.size and not on_circle.any()
