@@ -174,18 +174,28 @@ def _carried(collections, m):
 
 def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s, home=None):
     from gcs.mission.sortie_airspace import HomeLegs
-    from planner.model.energy import climb_and_landing, power_w, rest_to_rest_legs
+    from planner.model.energy import braking_from, chain_legs, climb_and_landing, power_w
+    from planner.model.kinematics import knot_speeds
     from planner.routing.sorties import SortieCosts
 
     xy = np.array([[s.x, s.y] for s in stops], float).reshape(-1, 2)
     home_t, home_e = (HomeLegs(None, depot, e, limits) if home is None else home).cost(xy)
-    leg_t, leg_e = rest_to_rest_legs(e, limits, np.hypot(*np.diff(xy, axis=0).T))
-    up, down, vert = climb_and_landing(e, limits, altitude)
     hover = np.array([s.hover_s for s in stops], float)
+    # legs between stops as the flight plan flies them: pass-through waypoints (no hover) at speed. Priced
+    # rest to rest, every circle-crossing waypoint cost a stop and a start, and a route that one battery flies
+    # was split into sorties it does not need (px4-multicopter, 120 light sensors: 6 sorties, T 1318 s -> 3, 865 s)
+    stop = hover > 0
+    dist = np.hypot(*np.diff(xy, axis=0).T)
+    leg_t, leg_e = chain_legs(e, limits, dist, stop)
+    # a sortie that ends at a pass-through waypoint brakes to rest there first (kinematics.route_spec): the leg
+    # prices assumed speed, so the way home is charged the whole braking ramp on top (more than it costs)
+    brake_t, brake_e = braking_from(e, limits, knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2))
+    home_end_t, home_end_e = home_t + brake_t, home_e + brake_e
+    up, down, vert = climb_and_landing(e, limits, altitude)
     carried = _carried(collections, len(stops))
-    end_t, end_e = home_t.copy(), home_e.copy()
-    end_t[:-1] = np.where(carried, leg_t + home_t[1:], home_t[:-1])
-    end_e[:-1] = np.where(carried, leg_e + home_e[1:], home_e[:-1])
+    end_t, end_e = home_end_t.copy(), home_end_e.copy()
+    end_t[:-1] = np.where(carried, leg_t + home_end_t[1:], home_end_t[:-1])
+    end_e[:-1] = np.where(carried, leg_e + home_end_e[1:], home_end_e[:-1])
     return SortieCosts(fixed_t=up + down, fixed_e=vert, start_t=home_t, start_e=home_e, end_t=end_t, end_e=end_e,
                        leg_t=leg_t, leg_e=leg_e, stop_t=hover, stop_e=hover * power_w(e, 0.0) / 3600.0,
                        swap_s=swap_s, cap_wh=cap_wh)

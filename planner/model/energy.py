@@ -39,7 +39,7 @@ import numpy as np
 
 from planner.model.trajectory import Phase, Trajectory
 
-__all__ = ["EnergyParams", "power_w", "piece_energy_j", "trajectory_energy_wh", "energy_at",
+__all__ = ["EnergyParams", "power_w", "piece_energy_j", "trajectory_energy_wh", "energy_at", "chain_legs", "braking_from",
            "max_range_speed_mps", "max_endurance_speed_mps"]
 
 J_PER_WH = 3600.0
@@ -183,6 +183,34 @@ def rest_to_rest_legs(e: EnergyParams, limits, dist_m) -> tuple[np.ndarray, np.n
     if limits.accel_mps2 is not None:
         joules = joules + 2.0 * ramp_energy_j(e, peak, limits.accel_mps2)
     return t_acc + t_mid + t_brk, joules / J_PER_WH
+
+
+def chain_legs(e: EnergyParams, limits, dist_m, stop) -> tuple[np.ndarray, np.ndarray]:
+    """(time s, energy Wh) of each level leg of a chain of straight legs flown as the kinematics fly it
+    (planner.model.kinematics: at rest at the knots flagged in ``stop``, len(dist_m) + 1 of them, and past the
+    others at the fastest speed that still allows every later stop). A chain whose knots are all stops costs
+    exactly :func:`rest_to_rest_legs`; pass-through knots cost no braking and no acceleration."""
+    from planner.model.kinematics import knot_speeds, leg_times
+
+    d = np.asarray(dist_m, float)
+    u = knot_speeds(d, np.asarray(stop, bool), limits.speed_mps, limits.accel_mps2)
+    t_acc, t_mid, t_brk, peak = leg_times(d, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2)
+    joules = power_w(e, peak) * t_mid
+    if limits.accel_mps2 is not None:
+        a = limits.accel_mps2
+        # the ramp from u to the peak is the ramp from rest to the peak less the ramp from rest to u
+        joules = joules + (2.0 * ramp_energy_j(e, peak, a) - ramp_energy_j(e, u[:-1], a)
+                           - ramp_energy_j(e, u[1:], a))
+    return t_acc + t_mid + t_brk, joules / J_PER_WH
+
+
+def braking_from(e: EnergyParams, limits, speed_mps) -> tuple[np.ndarray, np.ndarray]:
+    """(time s, energy Wh) of braking level from ``speed_mps`` to rest at the template's acceleration (nothing
+    with instant acceleration)."""
+    u = np.asarray(speed_mps, float)
+    if limits.accel_mps2 is None:
+        return np.zeros_like(u), np.zeros_like(u)
+    return u / limits.accel_mps2, ramp_energy_j(e, u, limits.accel_mps2) / J_PER_WH
 
 
 def climb_and_landing(e: EnergyParams, limits, altitude_m: float) -> tuple[float, float, float]:

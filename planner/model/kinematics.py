@@ -39,7 +39,7 @@ import numpy as np
 
 from planner.model.trajectory import Phase, Piece, Trajectory
 
-__all__ = ["Limits", "Point", "FlightSpec", "TimedFlight", "timed_flight", "leg_times", "route_time_s",
+__all__ = ["Limits", "Point", "FlightSpec", "TimedFlight", "timed_flight", "leg_times", "knot_speeds", "route_time_s",
            "stop_cost_s", "hold_lead_s", "route_spec", "plan_time_s"]
 
 
@@ -165,7 +165,7 @@ def leg_times(dist_m, u0, u1, speed_mps: float, accel_mps2: float | None):
     return t_acc, t_mid, t_brk, peak
 
 
-def _knot_speeds(dist_m: np.ndarray, stop: np.ndarray, speed_mps: float, accel_mps2: float | None) -> np.ndarray:
+def knot_speeds(dist_m: np.ndarray, stop: np.ndarray, speed_mps: float, accel_mps2: float | None) -> np.ndarray:
     """Speed at each knot (len(dist) + 1 knots): 0 at stops, else as fast as the cruise speed and the
     acceleration limit allow in both directions (forward and backward pass)."""
     u = np.where(stop, 0.0, speed_mps)
@@ -218,7 +218,7 @@ def _profile(limits: Limits, spec: FlightSpec):
     knots, stop, hover = _knots(spec)
     seg = np.diff(knots, axis=0)
     dist = np.linalg.norm(seg, axis=1)
-    u = _knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2)
+    u = knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2)
     t_acc, t_mid, t_brk, peak = leg_times(dist, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2)
     lead = np.concatenate([[0.0], _tail_s(limits.hold_radius_m, dist, u[1:], peak, t_acc, t_mid, t_brk,
                                           limits.speed_mps, limits.accel_mps2)])

@@ -202,3 +202,24 @@ def test_the_refusal_advises_more_sorties_only_when_they_are_limited(monkeypatch
     err = endurance.refusal("field.csv", PlanOptions(uavs=2, max_sorties=max_sorties), short, max_uavs=4)
     assert advice in str(err) and "not even 4 drones" in str(err)
     assert ("--max-sorties" in str(err)) == (max_sorties is not None)
+
+
+def test_pass_through_waypoints_do_not_split_a_route_one_battery_flies():
+    """A straight route cut by 60 pass-through waypoints (the circle crossings of light-data plans) flies as one
+    sortie whenever the same route without them does: priced rest to rest, each waypoint cost a stop and a start
+    and the split asked for batteries the flight does not need."""
+    from gcs.mission.sorties import _costs
+    from planner.model.energy import climb_and_landing, power_w, rest_to_rest_legs
+    from planner.model.plan import Stop
+    from planner.routing.sorties import split_sorties
+
+    t = load_template("px4-multicopter")
+    e, limits, alt = t.energy, t.limits(12.0), 50.0
+    far = Stop(3000.0, 0.0, 5.0, (0,), (5.0,))
+    bare = [Stop(600.0, 0.0, 5.0, (1,), (5.0,)), far]
+    cut = [bare[0]] + [Stop(600.0 + 2400.0 * i / 61, 0.0, 0.0) for i in range(1, 61)] + [far]
+    one_leg = rest_to_rest_legs(e, limits, [600.0, 2400.0, 3000.0])[1].sum()
+    cap = climb_and_landing(e, limits, alt)[2] + one_leg + 10.0 * power_w(e, 0.0) / 3600.0 + 0.5
+    assert len(split_sorties(_costs(bare, (), (0.0, 0.0), e, limits, alt, cap, 0.0)).bounds) == 1
+    split = split_sorties(_costs(cut, (), (0.0, 0.0), e, limits, alt, cap, 0.0))
+    assert len(split.bounds) == 1 and max(split.energies_wh) <= cap

@@ -97,3 +97,26 @@ def test_rest_to_rest_legs_match_the_timed_flight():
         assert flight.landed_s == pytest.approx(t.sum() + 65.0 + up + down)
         want = wh.sum() + vert + 65.0 * power_w(ZENG, 0.0) / 3600
         assert trajectory_energy_wh(flight.trajectory, ZENG) == pytest.approx(want, rel=1e-9)
+
+
+@pytest.mark.parametrize("template", ["px4-multicopter", "ardupilot-copter", "paper"])
+def test_chain_legs_price_a_chain_as_the_kinematics_fly_it(template):
+    """Pass-through knots cost no braking and no start: the chain's legs add up to the energy integrated over the
+    timed trajectory of the same flight (less its climb and landing); all stops give rest_to_rest_legs."""
+    from gcs.mission.templates import load_template
+    from planner.model.energy import chain_legs, climb_and_landing, rest_to_rest_legs, trajectory_energy_wh
+    from planner.model.kinematics import FlightSpec, Point, timed_flight
+
+    t = load_template(template)
+    e, lim = t.energy, t.limits(12.0)
+    d = np.array([300.0, 5.0, 400.0, 80.0, 260.0])
+    stop = [True, False, False, True, False, True]
+    x = np.concatenate([[0.0], np.cumsum(d)])
+    pts = tuple(Point(float(v), 0.0, 50.0, 0.0, s) for v, s in zip(x[1:], stop[1:]))  # stops, no hold
+    flight = timed_flight(lim, FlightSpec((0.0, 0.0), 50.0, pts))
+    lt, le = chain_legs(e, lim, np.append(d, x[-1]), stop + [True])
+    assert le.sum() + climb_and_landing(e, lim, 50.0)[2] == pytest.approx(
+        trajectory_energy_wh(flight.trajectory, e), rel=1e-9)
+    assert np.allclose(chain_legs(e, lim, d, [True] * 6)[1], rest_to_rest_legs(e, lim, d)[1])
+    if lim.accel_mps2 is not None:
+        assert le[1:3].sum() < rest_to_rest_legs(e, lim, d[1:3])[1].sum()
