@@ -12,6 +12,7 @@ import click
 
 from planner.model.params import DEFAULT_DATA_MBIT
 
+from gcs.cli.options import NumberRange
 from gcs.cli.sweep_options import backend_options, resolve_jobs
 from gcs.errors import GcsInputError, report_input_errors
 
@@ -31,7 +32,7 @@ def _floats(text: str, flag: str) -> list[float]:
               help="Comma-separated fractions of the area the zones cover.")
 @click.option("--seeds", type=click.IntRange(min=1), default=5, show_default=True, help="Instances per coverage.")
 @click.option("--algorithms", default="GCS,FLY", show_default=True, help="Comma-separated planners.")
-@click.option("--data-mbit", type=click.FloatRange(min=0), default=DEFAULT_DATA_MBIT, show_default=True,
+@click.option("--data-mbit", type=NumberRange(min=0), default=DEFAULT_DATA_MBIT, show_default=True,
               help="Data per sensor, megabits.")
 @backend_options
 @click.option("--json", "as_json", is_flag=True, help="Print every run and the summary as JSON.")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import click
 
+from gcs.cli.options import NumberRange
 from gcs.cli.sweep_options import resolve_jobs, sweep_options
 from gcs.errors import report_input_errors
 
@@ -76,7 +77,7 @@ def _values(text, figs, figures):
                    "T of the flight-true missions.")
 @click.option("--data-sizes", "sizes_text", metavar="MBIT,MBIT",
               help="Data per sensor (Mbit) of the data sweep. Default: 1,5,10,20,50,100.")
-@click.option("--time-budget", "budget_s", type=click.FloatRange(min=0, min_open=True), default=None,
+@click.option("--time-budget", "budget_s", type=NumberRange(min=0, min_open=True), default=None,
               help="Also run GCS with this --time-budget (s) on every instance, reported as GCS@Ns beside the "
                    "default GCS. Default: not run.")
 @sweep_options

@@ -11,6 +11,7 @@ from dataclasses import asdict
 
 import click
 
+from gcs.cli.options import NumberRange
 from gcs.cli.sweep_options import backend_options, resolve_jobs
 from gcs.errors import GcsInputError, report_input_errors
 
@@ -47,7 +48,7 @@ def _cell(v, fmt):
 @click.option("--data", "data_values", metavar="LIST", help="Mbit per sensor for the data sweep. Default: 1,5,20,50,100.")
 @click.option("-k", "--uavs", type=click.IntRange(min=1), default=3, show_default=True,
               help="Drones in the speed and data sweeps.")
-@click.option("--data-mbit", type=click.FloatRange(min=0), default=10.0, show_default=True,
+@click.option("--data-mbit", type=NumberRange(min=0), default=10.0, show_default=True,
               help="Mbit per sensor in the k and speed sweeps.")
 @click.option("--only", type=click.Choice(["k", "speed", "data"]), multiple=True,
               help="Run only these sweeps (repeatable). Default: all three.")

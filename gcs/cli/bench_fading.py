@@ -11,6 +11,7 @@ from pathlib import Path
 
 import click
 
+from gcs.cli.options import NumberRange
 from gcs.cli.sweep_options import resolve_jobs, sweep_options
 from gcs.errors import GcsInputError, report_input_errors
 
@@ -59,11 +60,11 @@ def _row_options(sensors_path, uavs, margin, outage_eps, cap_s, template) -> dic
               help="Shadowing sigmas (dB), comma-separated.")
 @click.option("--policies", default=",".join(("ergodic", "margin", "outage", "adaptive", "greedy")),
               show_default=True, help="Policies, comma-separated.")
-@click.option("--margin", type=click.FloatRange(min=0, max=10), default=1.0, show_default=True,
+@click.option("--margin", type=NumberRange(min=0, max=10), default=1.0, show_default=True,
               help="The margin policy's --margin.")
-@click.option("--outage-eps", type=click.FloatRange(0, 1, min_open=True, max_open=True), default=0.01,
+@click.option("--outage-eps", type=NumberRange(0, 1, min_open=True, max_open=True), default=0.01,
               show_default=True, help="The outage policy's --outage-eps.")
-@click.option("--adaptive-cap-s", "cap_s", type=click.FloatRange(min=0), default=None,
+@click.option("--adaptive-cap-s", "cap_s", type=NumberRange(min=0), default=None,
               help="The adaptive policy's hold cap. Default: gcs sitl's (300 s).")
 @click.option("--template", default="ardupilot-copter", show_default=True, help="Mission template.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Write fading.csv (one row per flight) "

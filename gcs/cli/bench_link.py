@@ -10,7 +10,7 @@ import click
 
 from gcs.bench.link import DEFAULT_JOBS, VIAS
 from gcs.vehicle.upload import DEFAULT_RETRY_TIMEOUT_S, DEFAULT_TIMEOUT_S
-from gcs.cli.options import json_option
+from gcs.cli.options import NumberRange, json_option
 from gcs.errors import report_input_errors
 
 
@@ -31,9 +31,9 @@ def _floats(text: str) -> tuple[float, ...]:
               help="Runs per case and method (--runs 100 for the 99 % figure).")
 @click.option("--method", "methods", multiple=True, type=click.Choice(["ours", "mavsdk", "start"]),
               help="Methods to measure (repeatable). Default: all three.")
-@click.option("--timeout", "timeout_s", type=click.FloatRange(min=1.0), default=DEFAULT_TIMEOUT_S, show_default=True,
+@click.option("--timeout", "timeout_s", type=NumberRange(min=1.0), default=DEFAULT_TIMEOUT_S, show_default=True,
               help="gcs upload's --timeout for each transfer.")
-@click.option("--retry-timeout", "retry_timeout_s", type=click.FloatRange(min=0.01), default=DEFAULT_RETRY_TIMEOUT_S,
+@click.option("--retry-timeout", "retry_timeout_s", type=NumberRange(min=0.01), default=DEFAULT_RETRY_TIMEOUT_S,
               show_default=True, help="gcs upload's --retry-timeout (the verifying download's MAVSDK timeout).")
 @click.option("--via", type=click.Choice(VIAS), default="radio", show_default=True,
               help="What drops the packets: gcs sitl's telemetry radio (--baud applies), or an external UDP "

@@ -7,11 +7,12 @@ import sys
 
 import click
 
+from gcs.cli.options import NumberRange
 from gcs.errors import GcsInputError, report_input_errors
 
 
 @click.command()
-@click.option("--time-budget", "budget", type=click.FloatRange(min=0, min_open=True), default=10.0,
+@click.option("--time-budget", "budget", type=NumberRange(min=0, min_open=True), default=10.0,
               show_default=True, help="Seconds per instance.")
 @click.option("--algorithm", default=None, help="Planner to test (default: the default planner).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the router's random choices.")

@@ -7,13 +7,13 @@ import sys
 
 import click
 
-from gcs.cli.options import json_option, sys_id_option
+from gcs.cli.options import NumberRange, json_option, sys_id_option
 from gcs.errors import EXIT_INPUT, EXIT_VEHICLE
 from gcs.errors import exit_with as _fail
 from gcs.vehicle.link import DEFAULT_CONNECTION
 from gcs.vehicle.sortie_run import DEFAULT_MAX_LATE_S
 
-_POSITIVE = click.FloatRange(min=0, min_open=True)
+_POSITIVE = NumberRange(min=0, min_open=True)
 
 EXIT_INTERRUPTED = 130
 
@@ -44,7 +44,7 @@ def _status_line(s) -> str:
               help="Fly only each drone's sortie J (its battery J: uav-<i>-<J>.plan for J >= 2), uploaded with "
                    "gcs upload --sortie J. Default: every sortie in turn, each later one uploaded by gcs fly after "
                    "the previous landed and started at plan.json's start_s.")
-@click.option("--max-late", "max_late_s", type=click.FloatRange(min=0), default=DEFAULT_MAX_LATE_S,
+@click.option("--max-late", "max_late_s", type=NumberRange(min=0), default=DEFAULT_MAX_LATE_S,
               show_default=True, help="A later sortie that would start more than this many seconds after its "
                                       "planned start_s is not flown (the plan's separation holds at its times).")
 @click.option("--link-timeout", "link_timeout_s", type=_POSITIVE, default=5.0, show_default=True,

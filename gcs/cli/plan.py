@@ -7,7 +7,7 @@ import click
 from planner.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
 from planner.model.params import DEFAULT_DATA_MBIT
 
-from gcs.cli.options import MAX_SYS_ID, json_option, parse_pair, seed_option, sys_id_option
+from gcs.cli.options import NumberRange, MAX_SYS_ID, json_option, parse_pair, seed_option, sys_id_option
 from gcs.errors import GcsInputError, report_input_errors
 from gcs.parallel import check_backend
 from gcs.mission.templates import TEMPLATE_NAMES
@@ -40,12 +40,12 @@ _SPEED_OR_AUTO = _OrAuto(float, 0, "a number")
 def planning_options(fn):
     """--data-mbit, --algorithm, --seed, --time-budget, --template: what plans a field (plan and plan-batch)."""
     for option in reversed((
-        click.option("--data-mbit", type=click.FloatRange(min=0), default=DEFAULT_DATA_MBIT, show_default=True,
+        click.option("--data-mbit", type=NumberRange(min=0), default=DEFAULT_DATA_MBIT, show_default=True,
                      help="Data per sensor (megabits) for sensors whose file gives none."),
         click.option("--algorithm", type=click.Choice(list(ALGORITHMS), case_sensitive=False),
                      default=DEFAULT_ALGORITHM, show_default=True, help="Planner."),
         seed_option("Random seed (plans are reproducible)."),
-        click.option("--time-budget", type=click.FloatRange(min=0, min_open=True), metavar="SECONDS",
+        click.option("--time-budget", type=NumberRange(min=0, min_open=True), metavar="SECONDS",
                      help="Wall-clock budget for planners that can use more time. Default: the planner's own effort."),
         click.option("--template", default="ardupilot-copter", show_default=True, metavar="NAME|PATH",
                      help=f"Mission template: {', '.join(TEMPLATE_NAMES)}, or a JSON file."),
@@ -70,16 +70,16 @@ def backend_options_for_sectors(fn):
               help="Most drones --uavs auto (and the refusal's suggestion) may use.")
 @click.option("--home", metavar="LAT,LON",
               help="Launch point (X,Y metres for x/y input). Default: centre of the sensors' bounding box.")
-@click.option("--radius", type=click.FloatRange(min=0, min_open=True), metavar="M",
+@click.option("--radius", type=NumberRange(min=0, min_open=True), metavar="M",
               help="Communication radius r in metres. Default: from Eqs. (11)-(12) at the mission altitude.")
-@click.option("--altitude", type=click.FloatRange(min=0, min_open=True), metavar="M",
+@click.option("--altitude", type=NumberRange(min=0, min_open=True), metavar="M",
               help="Mission altitude above home, metres. Default: the template's.")
 @click.option("--speed", type=_SPEED_OR_AUTO, metavar="M/S|auto",
               help="Ground speed, m/s, or 'auto': the speed with the shortest completion time within the battery. "
                    "Default: the template's cruise speed; at most its maximum.")
-@click.option("--battery-wh", type=click.FloatRange(min=0, min_open=True), metavar="WH",
+@click.option("--battery-wh", type=NumberRange(min=0, min_open=True), metavar="WH",
               help="Battery energy per drone, Wh. Default: the template's energy.battery_wh.")
-@click.option("--reserve", type=click.FloatRange(min=0, max=1, max_open=True), metavar="FRACTION",
+@click.option("--reserve", type=NumberRange(min=0, max=1, max_open=True), metavar="FRACTION",
               help="Fraction of the battery never planned into. Default: the template's energy.reserve_fraction.")
 @click.option("--max-sorties", type=click.IntRange(min=1), metavar="N",
               help="Most sorties (batteries) per drone; a mission that needs more is refused. Default: as needed.")
@@ -91,16 +91,16 @@ def backend_options_for_sectors(fn):
 @click.option("--visit-all", is_flag=True,
               help="Every sensor is a stop (hover_s column = hover time there; else its data at R(H)).")
 @click.option("--rate-model", type=click.Choice(["ergodic", "outage"]), help="Link rate model. Default: ergodic.")
-@click.option("--outage-eps", type=click.FloatRange(0, 1, min_open=True, max_open=True), metavar="P",
+@click.option("--outage-eps", type=NumberRange(0, 1, min_open=True, max_open=True), metavar="P",
               help="Outage probability for --rate-model outage (only with it). Default: 0.01.")
-@click.option("--margin", type=click.FloatRange(min=0, max=10), default=0.0, show_default=True, metavar="FRACTION",
+@click.option("--margin", type=NumberRange(min=0, max=10), default=0.0, show_default=True, metavar="FRACTION",
               help="Fading margin: plan to collect this fraction more than each sensor holds (0.2 = 20 %).")
 @click.option("--revisit", type=click.Path(dir_okay=False), metavar="FLY.json",
               help="Plan a second pass for the sensors a flight left short (gcs fly --json output; instead of "
                    "SENSORS). Default: none.")
-@click.option("--d-min", type=click.FloatRange(min=0), metavar="M",
+@click.option("--d-min", type=NumberRange(min=0), metavar="M",
               help="Minimum distance between drones for the separation check. Default: Table 3's 100 m.")
-@click.option("--d-min-vertical", type=click.FloatRange(min=0, min_open=True), metavar="M",
+@click.option("--d-min-vertical", type=NumberRange(min=0, min_open=True), metavar="M",
               help="Vertical separation that counts instead of --d-min between drones at different heights; "
                    "also the spacing of the altitude layers. Default: 10 m.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="mission", show_default=True,
@@ -110,7 +110,7 @@ def backend_options_for_sectors(fn):
               help="Keep-out zones (GeoJSON Polygon/MultiPolygon features, optional 'name'). Repeatable.")
 @click.option("--fence", type=click.Path(dir_okay=False), metavar="AREA.geojson",
               help="Operating area (one GeoJSON Polygon) every route stays inside. Default: none (unbounded).")
-@click.option("--zone-buffer", "zone_buffer", type=click.FloatRange(min=0), metavar="METRES",
+@click.option("--zone-buffer", "zone_buffer", type=NumberRange(min=0), metavar="METRES",
               help="Distance kept from every zone edge and from the fence. Default: 20 m.")
 @click.option("--skip-unreachable", is_flag=True,
               help="Plan without sensors no allowed point serves (listed in plan.json) instead of refusing.")

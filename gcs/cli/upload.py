@@ -7,14 +7,14 @@ import sys
 
 import click
 
-from gcs.cli.options import json_option, sys_id_option
+from gcs.cli.options import NumberRange, json_option, sys_id_option
 from gcs.errors import EXIT_INPUT, EXIT_VEHICLE
 from gcs.errors import exit_with as _fail
 from gcs.vehicle.link import DEFAULT_CONNECTION
 from gcs.vehicle.transfer import DEFAULT_LINK_TIMEOUT_S, DEFAULT_RETRY_TIMEOUT_S
 from gcs.vehicle.upload import DEFAULT_TIMEOUT_S
 
-_POSITIVE = click.FloatRange(min=0, min_open=True)
+_POSITIVE = NumberRange(min=0, min_open=True)
 
 
 

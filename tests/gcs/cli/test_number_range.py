@@ -22,3 +22,23 @@ def test_gcs_sitl_refuses_nan_before_starting_anything(option):
     res = CliRunner().invoke(main, ["sitl", "--vehicles", "1", option, "nan"])
     assert res.exit_code == 2
     assert f"{option}: 'nan' is not a number" in res.output
+
+
+@pytest.mark.parametrize("args", [
+    ["bench", "airspace", "--data-mbit", "nan"],
+    ["bench", "endurance", "--data-mbit", "nan"],
+    ["bench", "compare", "--time-budget", "nan"],
+    ["bench", "mtsp", "--time-budget", "nan"],
+    ["bench", "fading", "--margin", "nan"],
+    ["fly", "--max-late", "nan"],
+    ["upload", "--timeout", "nan"],
+    ["plan", "--d-min", "nan"],
+])
+def test_every_number_option_refuses_nan_before_doing_anything(args, tmp_path, monkeypatch):
+    """Every float option of the command line is a NumberRange (click's FloatRange took NaN: the bench commands
+    ran on it, and the fly/upload timeouts never fired)."""
+    monkeypatch.chdir(tmp_path)
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 2
+    assert f"{args[-2]}: 'nan' is not a number" in res.output
+    assert not any(tmp_path.iterdir())

@@ -286,7 +286,7 @@ REFUSALS = [
      "--algorithm: OPT: OPT is limited to"),
     (None, ["--altitude", "600"], "--altitude: altitude 600.0 m is above the link's range"),
     (None, ["--time-budget", "inf"], "--time-budget: must be a positive, finite number"),  # used to run forever
-    (None, ["--zone-buffer", "nan"], "--zone-buffer: must be a number of metres >= 0, not nan"),
+    (None, ["--zone-buffer", "nan"], "--zone-buffer: 'nan' is not a number"),
 ]
 
 
