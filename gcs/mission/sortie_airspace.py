@@ -5,8 +5,9 @@ first stop of each later sortie and from the last stop of each earlier one back 
 own legs are clear (planner.airspace_fit); these new ones run straight, so a zone between the pad and the
 field was crossed. Here each such leg is the airspace's shortest clear polyline (planner.model.airspace: a
 visibility graph round the buffered zones, inside the fence), its inner vertices flown as pass-through
-waypoints, and its cost, time and energy, is the sum of its pieces flown rest to rest, as every leg of the
-split's cost model is (planner.routing.sorties). Without an airspace both are the straight leg.
+waypoints, and its cost, time and energy, is the sum of its pieces flown rest to rest (conservative: the flight
+passes those vertices at speed, as the split prices the legs between stops, gcs.mission.sorties._costs).
+Without an airspace both are the straight leg.
 """
 
 from __future__ import annotations

@@ -175,14 +175,8 @@ def ramp_energy_j(e: EnergyParams, peak_mps, accel_mps2: float) -> np.ndarray:
 def rest_to_rest_legs(e: EnergyParams, limits, dist_m) -> tuple[np.ndarray, np.ndarray]:
     """(time s, energy Wh) of level legs flown from rest to rest under ``limits`` (planner.model.kinematics
     Limits: trapezoidal profile at the cruise speed; instant acceleration when ``accel_mps2`` is None)."""
-    from planner.model.kinematics import leg_times
-
     d = np.asarray(dist_m, float)
-    t_acc, t_mid, t_brk, peak = leg_times(d, 0.0, 0.0, limits.speed_mps, limits.accel_mps2)
-    joules = power_w(e, peak) * t_mid
-    if limits.accel_mps2 is not None:
-        joules = joules + 2.0 * ramp_energy_j(e, peak, limits.accel_mps2)
-    return t_acc + t_mid + t_brk, joules / J_PER_WH
+    return chain_legs(e, limits, d, np.ones(d.size + 1, bool))
 
 
 def chain_legs(e: EnergyParams, limits, dist_m, stop) -> tuple[np.ndarray, np.ndarray]:

@@ -169,7 +169,7 @@ def knot_speeds(dist_m: np.ndarray, stop: np.ndarray, speed_mps: float, accel_mp
     """Speed at each knot (len(dist) + 1 knots): 0 at stops, else as fast as the cruise speed and the
     acceleration limit allow in both directions (forward and backward pass)."""
     u = np.where(stop, 0.0, speed_mps)
-    if accel_mps2 is None:
+    if accel_mps2 is None or stop.all():  # every knot at rest: nothing to bound (rest-to-rest legs)
         return u
     two_a = 2.0 * float(accel_mps2)
     for i in range(len(dist_m)):
