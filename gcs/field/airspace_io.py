@@ -22,6 +22,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.validation import explain_validity
 
 from gcs.errors import GcsInputError
+from gcs.field.geojson_crs import check_crs
 
 __all__ = ["ZoneSource", "AirspaceInput", "read_zones", "read_fence", "read_airspace", "check_home"]
 
@@ -120,23 +121,7 @@ def _polygon(name, where, label, rings, geodetic) -> tuple:
     return out
 
 
-#: ``crs`` names (GeoJSON 2008's member; RFC 7946 dropped it) that mean WGS84 [lon, lat] degrees.
-_WGS84_NAMES = ("CRS84", "EPSG:4326", "EPSG::4326", "WGS84")
-
-
-def _check_crs(name: str, doc) -> None:
-    """Refuse a legacy ``crs`` member naming anything but WGS84 degrees: a file in a projected system (UTM,
-    Web Mercator) would otherwise be read as degrees, or its metres refused as out-of-range positions."""
-    crs = doc.get("crs") if isinstance(doc, dict) else None
-    if crs is None:
-        return
-    props = crs.get("properties") if isinstance(crs, dict) else None
-    label = props.get("name") if isinstance(props, dict) else None
-    if isinstance(label, str) and any(label.upper().replace("URN:OGC:DEF:CRS:", "").endswith(w) for w in _WGS84_NAMES):
-        return
-    raise GcsInputError(f"crs {label if isinstance(label, str) else crs!r} is not WGS84: positions must be "
-                        "[lon, lat] degrees (RFC 7946); reproject the file (e.g. ogr2ogr -t_srs EPSG:4326)",
-                        file=name, field="crs")
+_check_crs = check_crs  # the one crs rule, shared with the sensor reader (gcs.field.geojson_crs)
 
 
 def _sources(path, geodetic: bool, allow_multi: bool) -> list[ZoneSource]:

@@ -4,7 +4,8 @@ CSV: a header row, then one sensor per row. Position columns are ``lat``/``lon``
 ``longitude``, ``lng``) or, for simulation studies, ``x``/``y`` in metres. Optional: ``id`` (default: the row
 number, 1-based), ``data_mbit`` or ``data_bits`` (default: the caller's), ``hover_s``. Header names are matched
 case-insensitively; blank lines and lines starting with ``#`` are skipped, and so are trailing separators
-(``lat,lon,``). Line numbers in messages are the
+(``lat,lon,``). A column whose name says it holds data in another unit (``data``, ``data_kbit``) is refused
+(``gcs.field.sensor_values``). Line numbers in messages are the
 file's own (an editor's), so the header is line 1 unless comments precede it.
 
 The separator is the header's: a comma, or, when the header has none, a semicolon or a tab (what a spreadsheet
@@ -13,7 +14,10 @@ A number is a plain decimal (``-45.5``, ``1e6``): Python's other float spellings
 digits) are refused, since a user who typed them did not mean the value Python reads.
 
 GeoJSON: a FeatureCollection of Point features (coordinates [lon, lat]) with the same optional properties
-(``id`` may also be the feature's own ``id``). Locations in messages are ``features[i]``, 0-based.
+(``gcs.field.sensors_geojson``). Locations in messages are ``features[i]``, 0-based.
+
+Encodings: UTF-8, with or without the byte-order mark Excel's "CSV UTF-8" writes, or UTF-16 with its mark
+(Excel's "Unicode Text", tab-separated). Anything else is refused with the line of the first bad byte.
 
 Ids keep the user's type: a GeoJSON id stays a string or an integer; a CSV id that is a plain integer
 (``7``, not ``007``) becomes an int, anything else stays a string.
@@ -23,56 +27,19 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
-import re
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from gcs.errors import GcsInputError
+from gcs.field.sensor_values import (DATA_BITS as _DATA_BITS, DATA_MBIT as _DATA_MBIT, LAT_NAMES, LON_NAMES,
+                                     BITS_PER_MBIT as _BITS_PER_MBIT, SensorSet, build as _build,
+                                     check_data_columns, check_lat_lon as _check_lat_lon,
+                                     non_negative as _non_negative, number as _number)
+from gcs.field.sensors_geojson import read_geojson as _read_geojson
 
 __all__ = ["SensorSet", "read_sensors", "LAT_NAMES", "LON_NAMES"]
 
-LAT_NAMES = ("lat", "latitude")
-LON_NAMES = ("lon", "longitude", "lng")
-_DATA_MBIT = "data_mbit"
-_DATA_BITS = "data_bits"
-_BITS_PER_MBIT = 1e6
-_DECIMAL = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?", re.ASCII)
 _DELIMITERS = (",", ";", "\t")
-
-
-@dataclass(frozen=True, eq=False)
-class SensorSet:
-    """Validated sensors. ``frame`` is "geodetic" (``coords`` = (n, 2) lat, lon degrees) or "local"
-    (``coords`` = (n, 2) x, y metres). ``data_bits`` is NaN where the file gives no data; ``hover_s`` is None
-    unless the file has a ``hover_s`` column. ``locations`` says where each sensor is in the file."""
-
-    path: str
-    frame: str
-    ids: tuple
-    coords: np.ndarray
-    data_bits: np.ndarray
-    hover_s: np.ndarray | None
-    locations: tuple
-
-    @property
-    def n(self) -> int:
-        return len(self.ids)
-
-    @property
-    def lat(self) -> np.ndarray:
-        return self.coords[:, 0]
-
-    @property
-    def lon(self) -> np.ndarray:
-        return self.coords[:, 1]
-
-    def data_bits_or(self, default_bits: float) -> np.ndarray:
-        """(n,) data per sensor, ``default_bits`` where the file gave none."""
-        return np.where(np.isnan(self.data_bits), float(default_bits), self.data_bits)
 
 
 def read_sensors(path) -> SensorSet:
@@ -83,10 +50,7 @@ def read_sensors(path) -> SensorSet:
         raw = path.read_bytes()
     except OSError as exc:
         raise GcsInputError(f"cannot read: {exc.strerror or exc}", file=name) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise GcsInputError(f"not UTF-8 text (byte {exc.start})", file=name) from None
+    text = _decode(raw, name)
     if not text.strip():
         raise GcsInputError("file is empty", file=name, line=1)
     if path.suffix.lower() in (".geojson", ".json") or text.lstrip().startswith("{"):
@@ -94,44 +58,23 @@ def read_sensors(path) -> SensorSet:
     return _read_csv(name, text)
 
 
-# --------------------------------------------------------------------------------------------------- values
-
-def _number(value, *, file, line, field, strict: bool = False, decimal_comma: bool = False) -> float:
-    """A finite float from a CSV cell or a JSON value, or an error naming where it came from. ``strict``: a
-    JSON number only (GeoJSON coordinates), not a numeric string. ``decimal_comma``: ``-45,5`` is -45.5 (CSV
-    files separated by semicolons or tabs)."""
-    if isinstance(value, bool) or value is None or (strict and not isinstance(value, (int, float))):
-        raise GcsInputError(f"expected a number, got {json.dumps(value)}", file=file, line=line, field=field)
-    if isinstance(value, (int, float)):
-        out = float(value)
-    else:
-        s = str(value).strip()
-        if not s:
-            raise GcsInputError("missing value", file=file, line=line, field=field)
-        plain = s.replace(",", ".", 1) if decimal_comma and s.count(",") == 1 and "." not in s else s
+def _decode(raw: bytes, name: str) -> str:
+    """The file's text: UTF-16 when it starts with a UTF-16 byte-order mark, else UTF-8 (a leading UTF-8 mark
+    dropped)."""
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         try:
-            out = float(plain)
-        except ValueError:
-            raise GcsInputError(f"not a number: {s!r}", file=file, line=line, field=field) from None
-        if math.isfinite(out) and not _DECIMAL.fullmatch(plain):
-            raise GcsInputError(f"not a number: {s!r}", file=file, line=line, field=field)
-    if not math.isfinite(out):
-        raise GcsInputError(f"not a finite number: {value!r}", file=file, line=line, field=field)
-    return out
+            return raw.decode("utf-16")
+        except UnicodeDecodeError as exc:
+            raise GcsInputError(f"not UTF-16 text (byte {exc.start})", file=name) from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise GcsInputError(f"not UTF-8 text (byte {exc.start}): save it as UTF-8 (Excel: CSV UTF-8)",
+                            file=name, line=line) from None
 
 
-def _check_lat_lon(lat: float, lon: float, *, file, line, lat_field, lon_field) -> None:
-    if not -90.0 <= lat <= 90.0:
-        raise GcsInputError(f"latitude {lat} is outside [-90, 90]", file=file, line=line, field=lat_field)
-    if not -180.0 <= lon <= 180.0:
-        raise GcsInputError(f"longitude {lon} is outside [-180, 180]", file=file, line=line, field=lon_field)
-
-
-def _non_negative(value: float, what: str, *, file, line, field) -> float:
-    if value < 0:
-        raise GcsInputError(f"{what} must not be negative, got {value:g}", file=file, line=line, field=field)
-    return value
-
+# ------------------------------------------------------------------------------------------------------ CSV
 
 def _csv_id(cell: str):
     s = cell.strip()
@@ -141,30 +84,6 @@ def _csv_id(cell: str):
         return int(s)
     return s
 
-
-def _check_unique_ids(ids, locations, *, file) -> None:
-    seen: dict = {}
-    for ident, loc in zip(ids, locations):
-        key = (type(ident) is int, ident)  # the string "7" and the int 7 differ in JSON; so do they here
-        if key in seen:
-            raise GcsInputError(f"duplicate id {ident!r} (first at {seen[key]})", file=file, line=loc, field="id")
-        seen[key] = loc if not isinstance(loc, int) else f"line {loc}"
-
-
-def _build(file, frame, ids, coords, data, hover, locations) -> SensorSet:
-    if not ids:
-        raise GcsInputError("no sensors in the file", file=file, line=None)
-    _check_unique_ids(ids, locations, file=file)
-    coords_arr = np.array(coords, dtype=float).reshape(-1, 2)
-    data_arr = np.array(data, dtype=float)
-    hover_arr = None if hover is None else np.array(hover, dtype=float)
-    for arr in (coords_arr, data_arr, hover_arr):
-        if arr is not None:
-            arr.setflags(write=False)
-    return SensorSet(file, frame, tuple(ids), coords_arr, data_arr, hover_arr, tuple(locations))
-
-
-# ------------------------------------------------------------------------------------------------------ CSV
 
 def _header_index(header: list[str], names, *, file, what: str):
     hits = [i for i, h in enumerate(header) if h in names]
@@ -238,8 +157,7 @@ def _read_csv(file: str, text: str) -> SensorSet:
             f"missing column: need lat and lon (or x and y); header has {', '.join(header)}",
             file=file, line=1, field="lat",
         )
-    if _DATA_MBIT in header and _DATA_BITS in header:
-        raise GcsInputError("give data_mbit or data_bits, not both", file=file, line=1, field=_DATA_BITS)
+    check_data_columns(header, file=file, line=1)
     i_mbit = header.index(_DATA_MBIT) if _DATA_MBIT in header else None
     i_bits = header.index(_DATA_BITS) if _DATA_BITS in header else None
     i_id = header.index("id") if "id" in header else None
@@ -281,69 +199,3 @@ def _read_csv(file: str, text: str) -> SensorSet:
     if not records:
         raise GcsInputError("no sensors: the file has a header but no rows", file=file, line=2)
     return _build(file, "geodetic" if geodetic else "local", ids, coords, data, hover, lines)
-
-
-# -------------------------------------------------------------------------------------------------- GeoJSON
-
-def _read_geojson(file: str, text: str) -> SensorSet:
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise GcsInputError(f"not valid JSON: {exc.msg} (column {exc.colno})", file=file, line=exc.lineno) from None
-    if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
-        got = doc.get("type") if isinstance(doc, dict) else type(doc).__name__
-        raise GcsInputError(f"expected a GeoJSON FeatureCollection, got {got!r}", file=file, field="type")
-    features = doc.get("features")
-    if not isinstance(features, list):
-        raise GcsInputError("a FeatureCollection needs a 'features' list", file=file, field="features")
-    if not features:
-        raise GcsInputError("no sensors: the collection has no features", file=file, field="features")
-
-    ids, coords, data, hover, locs = [], [], [], None, []
-    has_hover = [isinstance(f, dict) and isinstance(f.get("properties"), dict) and "hover_s" in f["properties"]
-                 for f in features]
-    if any(has_hover):
-        hover = []
-    for i, feat in enumerate(features):
-        loc = f"features[{i}]"
-        if not isinstance(feat, dict) or feat.get("type") != "Feature":
-            raise GcsInputError("not a GeoJSON Feature", file=file, line=loc, field="type")
-        geom = feat.get("geometry")
-        if not isinstance(geom, dict) or geom.get("type") != "Point":
-            got = geom.get("type") if isinstance(geom, dict) else geom
-            raise GcsInputError(f"expected a Point, got {got!r}", file=file, line=loc, field="geometry")
-        pos = geom.get("coordinates")
-        if not isinstance(pos, list) or len(pos) not in (2, 3):
-            raise GcsInputError("a Point needs [lon, lat] coordinates", file=file, line=loc, field="coordinates")
-        lon = _number(pos[0], file=file, line=loc, field="lon", strict=True)
-        lat = _number(pos[1], file=file, line=loc, field="lat", strict=True)
-        _check_lat_lon(lat, lon, file=file, line=loc, lat_field="lat", lon_field="lon")
-        props = feat.get("properties") or {}
-        if not isinstance(props, dict):
-            raise GcsInputError("properties must be an object", file=file, line=loc, field="properties")
-        ident = props.get("id", feat.get("id", i + 1))
-        if isinstance(ident, bool) or not isinstance(ident, (int, str)) or ident == "":
-            if isinstance(ident, float) and ident.is_integer():
-                ident = int(ident)
-            else:
-                raise GcsInputError(f"id must be a string or an integer, got {json.dumps(ident)}",
-                                    file=file, line=loc, field="id")
-        if _DATA_MBIT in props and _DATA_BITS in props:
-            raise GcsInputError("give data_mbit or data_bits, not both", file=file, line=loc, field=_DATA_BITS)
-        if props.get(_DATA_MBIT) is not None:
-            mbit = _number(props[_DATA_MBIT], file=file, line=loc, field=_DATA_MBIT)
-            data.append(_non_negative(mbit, "data", file=file, line=loc, field=_DATA_MBIT) * _BITS_PER_MBIT)
-        elif props.get(_DATA_BITS) is not None:
-            bits = _number(props[_DATA_BITS], file=file, line=loc, field=_DATA_BITS)
-            data.append(_non_negative(bits, "data", file=file, line=loc, field=_DATA_BITS))
-        else:
-            data.append(math.nan)
-        if hover is not None:
-            if "hover_s" not in props:
-                raise GcsInputError("missing (other features give hover_s)", file=file, line=loc, field="hover_s")
-            h = _number(props["hover_s"], file=file, line=loc, field="hover_s")
-            hover.append(_non_negative(h, "hover time", file=file, line=loc, field="hover_s"))
-        ids.append(ident)
-        coords.append((lat, lon))
-        locs.append(loc)
-    return _build(file, "geodetic", ids, coords, data, hover, locs)

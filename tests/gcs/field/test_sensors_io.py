@@ -225,3 +225,85 @@ def test_trailing_separators_are_not_columns(tmp_path):
 def test_unnamed_columns_with_values_are_still_refused(tmp_path, text, line, field):
     err = _refused(_csv(tmp_path, text))
     assert (err.line, err.field) == (line, field)
+
+
+# ------------------------------------------------------------------------- files as exporters write them
+
+def test_qgis_export_crs84_single_multipoints_and_upper_case_properties(tmp_path):
+    """QGIS writes a legacy crs member, point layers as one-position MultiPoints and keeps the user's
+    property case; geojson.io writes numbers as strings when typed in its table."""
+    doc = {"type": "FeatureCollection", "name": "sensors",
+           "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}},
+           "features": [
+               {"type": "Feature", "properties": {"fid": 1, "ID": "A", "Data_Mbit": 12.5},
+                "geometry": {"type": "MultiPoint", "coordinates": [[-93.6, 41.9]]}},
+               {"type": "Feature", "properties": {"fid": 2, "ID": "B", "Data_Mbit": "7"},
+                "geometry": {"type": "Point", "coordinates": [-93.61, 41.91, 280.0]}}]}
+    s = read_sensors(_geojson(tmp_path, doc))
+    assert s.ids == ("A", "B")
+    np.testing.assert_allclose(s.coords, [[41.9, -93.6], [41.91, -93.61]])
+    np.testing.assert_allclose(s.data_bits, [12.5e6, 7e6])
+
+
+@pytest.mark.parametrize("crs", ["urn:ogc:def:crs:EPSG::32615", "EPSG:3857"])
+def test_geojson_in_a_projected_crs_is_refused_not_misread(tmp_path, crs):
+    doc = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": crs}},
+           "features": [_feature(45.0, 40.0)]}  # small enough to pass as degrees: it must not
+    err = _refused(_geojson(tmp_path, doc))
+    assert err.field == "crs" and "not WGS84" in err.message
+
+
+@pytest.mark.parametrize("geometry,words", [
+    ({"type": "MultiPoint", "coordinates": [[1, 2], [1, 3]]}, "MultiPoint of 2 positions"),
+    ({"type": "MultiPoint", "coordinates": []}, "MultiPoint of 0 positions"),
+    (None, "no position"),
+])
+def test_features_that_are_not_one_position_are_refused_by_name(tmp_path, geometry, words):
+    doc = {"type": "FeatureCollection", "features": [_OK, {"type": "Feature", "properties": {}, "geometry": geometry}]}
+    err = _refused(_geojson(tmp_path, doc))
+    assert (err.line, err.field) == ("features[1]", "geometry") and words in err.message
+
+
+def test_geojson_property_names_differing_only_in_case_are_refused(tmp_path):
+    err = _refused(_geojson(tmp_path, {"type": "FeatureCollection", "features": [_feature(1, 2, id="a", ID="b")]}))
+    assert err.line == "features[0]" and "case-insensitive" in err.message
+
+
+def test_excel_csv_bom_crlf_quoted_headers_and_extra_columns(tmp_path):
+    p = tmp_path / "excel.csv"
+    p.write_bytes(b'\xef\xbb\xbf"ID","Lat","Long","Data_Mbit","Notes"\r\n'
+                  b'"S1","41.9","-93.6","12.5","near barn"\r\n"S2","41.91","-93.61","3","x, y"\r\n')
+    s = read_sensors(p)
+    assert s.ids == ("S1", "S2")
+    np.testing.assert_allclose(s.coords, [[41.9, -93.6], [41.91, -93.61]])
+    np.testing.assert_allclose(s.data_bits, [12.5e6, 3e6])
+
+
+def test_excel_unicode_text_is_utf16_tab_separated(tmp_path):
+    p = tmp_path / "unicode.txt"
+    p.write_bytes("id\tlat\tlon\tdata_mbit\r\n1\t41,9\t-93,6\t5\r\n".encode("utf-16"))
+    s = read_sensors(p)
+    np.testing.assert_allclose(s.coords, [[41.9, -93.6]])
+    np.testing.assert_allclose(s.data_bits, [5e6])
+
+
+def test_a_windows_1252_file_is_refused_at_its_line(tmp_path):
+    p = tmp_path / "s.csv"
+    p.write_bytes("id,lat,lon\ncapteur \u00e9,41.9,-93.6\n".encode("cp1252"))
+    err = _refused(p)
+    assert err.line == 2 and "CSV UTF-8" in err.message
+
+
+@pytest.mark.parametrize("column", ["data", "data_kbit", "Data (MB)", "data_size_mb", "DATA[bytes]"])
+def test_a_data_column_in_another_unit_is_refused_not_defaulted(tmp_path, column):
+    err = _refused(_csv(tmp_path, f"id,lat,lon,{column}\n1,41.9,-93.6,500\n"))
+    assert err.line == 1 and err.field == column.lower() and "data_mbit" in err.message
+    err = _refused(_geojson(tmp_path, {"type": "FeatureCollection", "features": [_feature(1, 2, **{column: 5})]}))
+    assert err.line == "features[0]" and err.field == column.lower()
+
+
+@pytest.mark.parametrize("column", ["data_source", "datalogger"])
+def test_other_columns_starting_with_data_are_ignored(tmp_path, column):
+    s = read_sensors(_csv(tmp_path, f"id,lat,lon,{column},data_mbit\n1,41.9,-93.6,x,4\n"))
+    np.testing.assert_allclose(s.data_bits, [4e6])
+    assert math.isnan(read_sensors(_csv(tmp_path, f"id,lat,lon,{column}\n1,41.9,-93.6,x\n")).data_bits[0])
