@@ -43,7 +43,7 @@ class GcsInputError(ValueError):
         parts = [p for p in (self.file, None if self.line is None else str(self.line)) if p]
         loc = ":".join(parts)
         out = [loc] if loc else []
-        if self.field:
+        if self.field and self.field != str(self.line):  # an unnamed GeoJSON feature is labelled by its place
             out.append(self.field)
         return ": ".join(out)
 

@@ -148,4 +148,18 @@ def map_html(planned, leaflet_dir: Path | None = None) -> str:
     bounds = geo(np.vstack([plan.depot_xy, sc.problem.sensors_xy]))
     m.fit_bounds([[min(p[0] for p in bounds), min(p[1] for p in bounds)],
                   [max(p[0] for p in bounds), max(p[1] for p in bounds)]])
+    _stable_ids(m.get_root())
     return m.get_root().render()
+
+
+def _stable_ids(root) -> None:
+    """Give every element of the page an id from its place in the tree instead of folium's random one
+    (``os.urandom``), so the same plan writes the same plan.html byte for byte (``--seed`` reproduces files).
+    Names are read at render time (``get_name()``), so renumbering before ``render`` renames consistently."""
+    count = 0
+    stack = [root]
+    while stack:
+        element = stack.pop()
+        element._id = f"{count:032x}"
+        count += 1
+        stack.extend(reversed(list(element._children.values())))

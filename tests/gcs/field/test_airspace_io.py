@@ -80,3 +80,10 @@ def test_a_crs_member_other_than_wgs84_is_refused(tmp_path, crs, ok):
         read_zones([p])
     assert "zones.geojson" in str(err.value) and crs in str(err.value) and "\n" not in str(err.value)
     assert len(read_zones([p], geodetic=False)) == 1  # x/y metres: the file's own business
+
+
+def test_an_unnamed_feature_is_named_once_in_the_message(tmp_path):
+    p = _write(tmp_path, [{"type": "Point", "coordinates": [9.4, 47.6]}], name="fence.geojson")
+    with pytest.raises(GcsInputError) as err:
+        read_fence(p)
+    assert str(err.value) == f"{p}:features[0]: is a Point, expected one Polygon"

@@ -70,3 +70,16 @@ def test_map_without_a_local_leaflet_is_refused_before_planning(tmp_path, monkey
     out = tmp_path / "m"
     r = CliRunner().invoke(main, ["plan", str(EXAMPLES / "sensors.csv"), "--map", "--out", str(out)])
     assert r.exit_code == 2 and "--map" in r.output and "libjs-leaflet" in r.output and not out.exists()
+
+
+def test_the_same_plan_writes_the_same_page(tmp_path):
+    """folium names every element with os.urandom; the page is renumbered so --seed reproduces plan.html."""
+    find_leaflet()
+    from gcs.mission.map_html import map_html
+    from gcs.mission.planning import plan_mission
+    from gcs.mission.settings import PlanOptions
+
+    planned = plan_mission(EXAMPLES / "near-home-heavy.csv", None, PlanOptions(uavs=2))
+    first, second = map_html(planned), map_html(planned)
+    assert first == second
+    assert re.search(r"var map_0{29}[0-9a-f]{3} = L\.map\(", first)  # numbered, not random
