@@ -51,8 +51,8 @@ def _row_options(sensors_path, uavs, margin, outage_eps, cap_s, template) -> dic
 
 @click.command()
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True, help="Fading seeds per case.")
-@click.option("--sensors", "sensors_path", type=click.Path(exists=True, dir_okay=False),
-              default="examples/sensors.csv", show_default=True, help="Sensor field (lat/lon).")
+@click.option("--sensors", "sensors_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Sensor field (lat/lon). Default: the bundled examples/sensors.csv (from any directory).")
 @click.option("-k", "--uavs", type=click.IntRange(1, 50), default=3, show_default=True, help="Number of drones.")
 @click.option("--data", "data_text", default="file,2,20", show_default=True,
               help="Data sizes: 'file' (each sensor's own) or Mbit per sensor, comma-separated.")
@@ -89,6 +89,10 @@ def fading(seeds, sensors_path, uavs, data_text, shadow_text, policies, margin, 
         raise GcsInputError("sigmas must be >= 0 dB", field="--shadowing-db")
     if resume and not out_dir:
         raise GcsInputError("resumes the fading.csv of an --out folder; give --out", field="--resume")
+    if sensors_path is None:  # the bundled field, wherever the command is run from
+        from gcs.bench.plantime import EXAMPLES
+
+        sensors_path = str(EXAMPLES / "sensors.csv")
     jobs = resolve_jobs(jobs, scheduler)
     cases = fading_cases(sensors_path, uavs=uavs, seeds=seeds, data_sizes=sizes, shadowing=shadows,
                          policies=chosen, margin=margin, outage_eps=outage_eps, cap_s=cap_s, template=template)

@@ -1,6 +1,7 @@
 """gcs bench fading on a small field: rows per flight, the summary, the CLI's refusals."""
 
 import json
+from pathlib import Path
 
 from click.testing import CliRunner
 
@@ -105,3 +106,20 @@ def test_a_resume_with_another_field_or_setting_is_refused_not_mixed(tmp_path):
     path.write_text(SENSORS_CSV.replace("\n", "\n", 1) + "\n")  # same sensors, other bytes: refused too
     res = runner.invoke(main, args + ["-k", "1", "--resume"])
     assert res.exit_code == 2 and "--sensors (sha256)" in res.output
+
+
+def test_the_default_field_is_the_bundled_one_from_any_directory(tmp_path, monkeypatch):
+    """`--sensors` defaulted to the relative examples/sensors.csv: run anywhere but the repository's root,
+    `gcs bench fading` refused its own default."""
+    import gcs.bench.fading as fading_mod
+
+    seen = []
+
+    def capture(sensors_path, **kwargs):
+        seen.append(sensors_path)
+        raise KeyboardInterrupt  # stop before any flight
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(fading_mod, "fading_cases", capture)
+    CliRunner().invoke(main, ["bench", "fading", "--seeds", "1"])
+    assert len(seen) == 1 and Path(seen[0]).is_file() and Path(seen[0]).name == "sensors.csv"
