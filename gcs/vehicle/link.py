@@ -199,10 +199,17 @@ class Link:
     def __init__(self, url: str, *, retry_timeout_s: float = MAVSDK_DEFAULT_TIMEOUT_S):
         from mavsdk import ComponentType, Configuration, ConnectionResult, Mavsdk
 
+        from gcs.vehicle.claim import claim_ground_id
+
         route_mavsdk_log()
         self.url = url
         self.retry_timeout_s = retry_timeout_s
-        self._sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        # a system id of its own, so a vehicle tells this ground station's transfers from another's
+        # (gcs.vehicle.claim)
+        self.system_id, self._id_lock = claim_ground_id()
+        config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+        config.system_id = self.system_id
+        self._sdk = Mavsdk(config)
         try:
             if retry_timeout_s != MAVSDK_DEFAULT_TIMEOUT_S:
                 _set_mavsdk_timeout(self._sdk, retry_timeout_s)
@@ -220,6 +227,7 @@ class Link:
                 raise VehicleError(f"cannot open connection {url}: {result.name}")
         except BaseException:
             self._sdk.destroy()
+            self._release_id()
             raise
         self._opened_s = time.monotonic()
         self._timeout_lock = threading.Lock()
@@ -246,6 +254,12 @@ class Link:
         for state in self._states.values():
             state.close()
         self._sdk.destroy()
+        self._release_id()
+
+    def _release_id(self) -> None:
+        if self._id_lock is not None:
+            self._id_lock.close()
+            self._id_lock = None
 
     def systems(self) -> dict:
         """System id -> MAVSDK ``System`` for every system heard so far that has an autopilot."""

@@ -180,6 +180,15 @@ class AckWatch:
         self._plugin.unsubscribe_message(self._handle)
 
 
+#: What a user can do about a vehicle's refusal (MAV_MISSION_RESULT): DENIED is how a vehicle answers an upload
+#: while another ground station's transfer is in progress (gcs.vehicle.claim); NO_SPACE is its storage.
+_REFUSAL_HINTS = {
+    14: " (another ground station is transferring a mission to it: wait for it to finish, then upload again)",
+    4: " (the vehicle's storage holds fewer items: plan with fewer waypoints or a fence with fewer vertices, "
+       "or raise its capacity)",
+}
+
+
 def _ack_behind(result) -> int | None:
     """The MISSION_ACK result behind a MAVSDK result only a vehicle's ACK produces (if the ACK was missed)."""
     from mavsdk.plugins.mission_raw import MissionRawResult
@@ -299,8 +308,8 @@ def send_verified(system, mission, items, *, kind: Kind = MISSION, sys_id: int, 
                     said = f"{result.name} (MISSION_ACK {mission_result_name(acks.error)})"
                 refused = _refused(result, acks.error)
                 if refused is not None:
-                    raise TransferError(f"vehicle rejected the {kind.name}: MISSION_ACK {mission_result_name(refused)}",
-                                        rejected=True)
+                    raise TransferError(f"vehicle rejected the {kind.name}: MISSION_ACK {mission_result_name(refused)}"
+                                        f"{_REFUSAL_HINTS.get(refused, '')}", rejected=True)
             report("verify", 1.0)
             t1 = time.monotonic()
             wait_s = watch.download_wait(download_wait_s)

@@ -212,25 +212,39 @@ def upload_target(system, link, target: MissionTarget, *, timeout_s: float = DEF
                   link_timeout_s: float = DEFAULT_LINK_TIMEOUT_S) -> UploadResult:
     """One drone's mission file and its fence (if the .plan has one) uploaded and verified through ``link`` (a
     ``gcs.vehicle.link.Link``), both within ``timeout_s``; ``UploadError`` (one line) otherwise. Also what
-    ``gcs fly`` uses to put a later battery sortie on a landed vehicle."""
-    from dataclasses import replace
-
-    from gcs.vehicle.fence_upload import FenceError, plan_fence, upload_fence
+    ``gcs fly`` uses to put a later battery sortie on a landed vehicle. Another gcs process transferring to
+    the same vehicle (connection and system id) on this machine makes it refuse at once (gcs.vehicle.claim)."""
+    from gcs.vehicle.claim import VehicleBusyError, claim_vehicle
+    from gcs.vehicle.fence_upload import FenceError, plan_fence
 
     deadline = time.monotonic() + timeout_s  # the mission and its fence share one --timeout
     try:
         fence = plan_fence(target.plan_path)
-        done = upload_mission(system, target.plan_path, timeout_s=timeout_s, force=force, progress=progress,
-                              uav_id=target.uav_id, state=link.state(target.sys_id), sdk_timeout=link.sdk_timeout,
-                              retry_timeout_s=link.retry_timeout_s, link_timeout_s=link_timeout_s)
-        t_fence = time.monotonic()
-        upload_fence(system, fence, timeout_s=max(0.0, deadline - t_fence), sdk_timeout=link.sdk_timeout,
-                     download_wait_s=link.retry_timeout_s, silent_s=link.state(target.sys_id).silent_s,
-                     link_timeout_s=link_timeout_s)
+        with claim_vehicle(link.url, target.sys_id):  # one transfer per vehicle on this machine
+            done = _upload_claimed(system, link, target, fence, deadline, timeout_s, force, progress,
+                                   link_timeout_s)
     except FenceError as exc:
         error = UploadError(None, str(exc))  # the fence's message names the vehicle itself
         error.sys_id = target.sys_id
         raise error from None
+    except VehicleBusyError as exc:
+        raise UploadError(None, str(exc)) from None  # names the vehicle itself
+    return done
+
+
+def _upload_claimed(system, link, target, fence, deadline, timeout_s, force, progress, link_timeout_s):
+    """``upload_target``'s transfers, while the vehicle is claimed."""
+    from dataclasses import replace
+
+    from gcs.vehicle.fence_upload import upload_fence
+
+    done = upload_mission(system, target.plan_path, timeout_s=timeout_s, force=force, progress=progress,
+                          uav_id=target.uav_id, state=link.state(target.sys_id), sdk_timeout=link.sdk_timeout,
+                          retry_timeout_s=link.retry_timeout_s, link_timeout_s=link_timeout_s)
+    t_fence = time.monotonic()
+    upload_fence(system, fence, timeout_s=max(0.0, deadline - t_fence), sdk_timeout=link.sdk_timeout,
+                 download_wait_s=link.retry_timeout_s, silent_s=link.state(target.sys_id).silent_s,
+                 link_timeout_s=link_timeout_s)
     return replace(done, fence_polygons=len(fence), fence_s=time.monotonic() - t_fence if fence else 0.0)
 
 

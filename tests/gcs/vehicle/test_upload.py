@@ -128,7 +128,7 @@ def test_no_space_is_named_even_when_the_ack_itself_is_missed(tmp_path, monkeypa
     folder = make_folder(tmp_path / "m", "px4", n_points=(15,))
     with MockVehicle((1,), firmware="px4", capacity=10) as mock:
         summary = bounded(lambda: upload_all(folder, connection=mock.url, timeout_s=5))
-        assert [str(f) for f in summary.failures] == [
+        assert [str(f).split(" (")[0] for f in summary.failures] == [
             "vehicle 1: vehicle rejected the mission: MISSION_ACK MAV_MISSION_NO_SPACE"]
 
 
