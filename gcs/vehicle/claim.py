@@ -9,9 +9,11 @@ defences, both here:
 - ``claim_ground_id``: each process's MAVSDK gets a MAVLink system id no other live gcs process on this
   machine holds (MAVSDK's 245 first, then 246-254, then 244 down to 200; never 255, QGroundControl's). The
   mission protocol keeps one transfer partner (system id, component id), and a vehicle answers a
-  MISSION_COUNT from another partner during a transfer with MAV_MISSION_DENIED (``gcs sitl`` does; so do
-  ArduPilot's MissionItemProtocol and PX4's MavlinkMissionManager), so with distinct ids the vehicle itself
-  refuses the overlapping upload, whatever connection it comes through. A distinct component id is not
+  MISSION_COUNT from another partner during a transfer with MAV_MISSION_DENIED (``gcs sitl`` does, as
+  ArduPilot's MissionItemProtocol does; PX4's MavlinkMissionManager ignores it as "busy", so there the later
+  upload retries within its --timeout and, once the first has ended, replaces it: serialised, not
+  interleaved), so with distinct ids the vehicle itself keeps overlapping uploads apart, whatever
+  connection they come through. A distinct component id is not
   enough: MAVSDK drops messages addressed to another system id but takes those addressed to another
   component of its own system, so the vehicle's DENIED for one process ended the other's upload too
   (measured: both refused).

@@ -6,7 +6,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["MissionTarget", "mission_targets", "sortie_chains", "whole_flight_s", "battery_swap_s", "plan_battery",
+__all__ = ["MissionTarget", "mission_targets", "check_plan_file", "sortie_chains", "whole_flight_s", "battery_swap_s", "plan_battery",
            "folder_seal", "folder_changed"]
 
 
@@ -83,9 +83,51 @@ def mission_targets(plan_dir, sortie: int = 1) -> list[MissionTarget]:
     for t in targets:
         if not t.plan_path.exists():
             raise FileNotFoundError(f"{t.plan_path}: mission file listed in plan.json is missing")
+    # every mission file of the folder (each sortie's too: gcs fly sends them later) is read before anything is
+    # sent, so a garbage file is one input error naming it, not a vehicle's failure halfway through a fleet
+    for path in sorted({t.plan_path for t in targets} | _sortie_files(plan_dir, doc if meta.exists() else {})):
+        check_plan_file(path)
     if len({t.sys_id for t in targets}) != len(targets):
         raise ValueError(f"{meta}: two drones share one system id")
     return targets
+
+
+def check_plan_file(path) -> None:
+    """Raise ``PlanFileError`` (a ValueError, one line naming the file and field) unless ``path`` is a QGroundControl
+    ``.plan`` gcs can send: the mission as ``gcs.mission.plan_file`` reads it, the geoFence as
+    ``gcs.mission.geofence`` does."""
+    from gcs.mission.geofence import read_geofence
+    from gcs.mission.plan_file import PlanFileError, mission_from_plan
+
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise PlanFileError(f"{path}:{exc.lineno}: not valid JSON: {exc.msg}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PlanFileError(f"{path}: cannot read: {exc}") from None
+    if isinstance(data, dict) and isinstance(data.get("geoFence"), dict):
+        try:
+            read_geofence(data, str(path))
+        except ValueError as exc:
+            raise PlanFileError(str(exc)) from None
+        # the mission reader takes plans without fences and rally points: the fence was read above
+        data = dict(data, geoFence=dict(data["geoFence"], polygons=[], circles=[]))
+    if isinstance(data, dict) and isinstance(data.get("rallyPoints"), dict):
+        data = dict(data, rallyPoints=dict(data["rallyPoints"], points=[]))
+    mission = mission_from_plan(data, source=str(path))
+    if not mission.items:
+        raise PlanFileError(f"{path}: field 'mission.items': the plan has no mission items")
+
+
+def _sortie_files(plan_dir: Path, doc) -> set[Path]:
+    """The sortie files plan.json lists (``uavs[].sorties[].file``)."""
+    out = set()
+    for uav in (doc.get("uavs") or []) if isinstance(doc, dict) else []:
+        for s in (uav.get("sorties") or []) if isinstance(uav, dict) else []:
+            if isinstance(s, dict) and isinstance(s.get("file"), str) and (plan_dir / s["file"]).exists():
+                out.add(plan_dir / s["file"])
+    return out
 
 
 def _sortie_target(target: MissionTarget, uav: dict, sortie: int, plan_dir: Path) -> MissionTarget | None:
