@@ -27,6 +27,12 @@ RETRIES = 2
 #: How long to wait for the scheduler to answer before refusing ``--scheduler``.
 CONNECT_TIMEOUT_S = 20.0
 
+#: How long a port that accepts the connection has to answer Dask's handshake and ``identity`` as a scheduler:
+#: a scheduler answers in milliseconds on a LAN and well under a second through an ssh tunnel; a port held
+#: by something else (a web server, a silent service) would otherwise hang ``Client`` for good (measured: a
+#: silent listener held ``gcs plan --scheduler`` 11 minutes, past Client's own 20 s timeout).
+HANDSHAKE_TIMEOUT_S = 5.0
+
 #: What ``--scheduler`` says when Dask is missing.
 INSTALL_HINT = "needs Dask distributed: pip install -e '.[cluster]' (or: pip install 'dask[distributed]')"
 
@@ -141,6 +147,43 @@ def _probe(address: str) -> None:
     except OSError as exc:
         raise GcsInputError(f"cannot reach the Dask scheduler at {address}: {exc.strerror or exc}",
                             field="--scheduler") from None
+    kind = _identity(address, HANDSHAKE_TIMEOUT_S)
+    if kind != "Scheduler":
+        what = f"a Dask {kind}" if kind else f"no Dask scheduler answered within {HANDSHAKE_TIMEOUT_S:g} s"
+        raise GcsInputError(f"{address} is open but is not a Dask scheduler ({what}; start one with "
+                            "`dask scheduler` and give its tcp://host:8786)", field="--scheduler")
+
+
+def _identity(address: str, timeout_s: float) -> str | None:
+    """The ``type`` a Dask server at ``address`` gives for itself ("Scheduler", "Worker", ...), or None when what
+    listens there does not finish Dask's handshake and ``identity`` within ``timeout_s``. Runs its own event
+    loop in a thread, joined within the limit, so that neither a running loop nor a stuck peer holds it."""
+    import asyncio
+    import threading
+
+    from distributed.comm import connect
+
+    async def ask():
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout_s)
+            return await asyncio.wait_for(comm.read(), timeout_s)
+        finally:
+            comm.abort()
+
+    box = {}
+
+    def run():
+        try:
+            box["reply"] = asyncio.run(ask())
+        except Exception:  # closed, garbage, timeout: not a Dask server
+            box["reply"] = None
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    thread.join(timeout_s * 3 + 1.0)
+    reply = box.get("reply")
+    return str(reply.get("type")) if isinstance(reply, dict) and reply.get("type") else None
 
 
 class _Dask:

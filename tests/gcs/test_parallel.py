@@ -118,3 +118,46 @@ def test_a_scheduler_nobody_answers_at_is_refused_at_once_in_one_line(address, s
             pass
     assert says in str(err.value) and "\n" not in str(err.value)
     assert time.monotonic() - t0 < 5.0
+
+
+@pytest.mark.parametrize("talks", [False, True])
+def test_an_open_port_that_is_not_a_dask_scheduler_is_refused_within_the_handshake_limit(monkeypatch, talks):
+    """A silent listener held gcs plan --scheduler for good (11 minutes measured, past Client's 20 s timeout)."""
+    import socket
+    import threading
+    import time
+
+    import gcs.parallel
+
+    pytest.importorskip("distributed")
+    monkeypatch.setattr(gcs.parallel, "HANDSHAKE_TIMEOUT_S", 0.5)
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            if talks:  # a web server's answer to bytes it does not understand
+                conn.sendall(b"HTTP/1.0 400 Bad Request\r\n\r\n")
+                conn.close()
+            else:
+                held.append(conn)
+
+    threading.Thread(target=serve, daemon=True).start()
+    address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(GcsInputError, match="--scheduler") as err:
+            with executor(scheduler=address):
+                pass
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+    assert "is open but is not a Dask scheduler" in str(err.value) and "\n" not in str(err.value)
+    assert time.monotonic() - t0 < 3.0

@@ -98,3 +98,15 @@ def test_gcs_plan_sends_the_sectors_to_the_cluster(cluster, tmp_path, monkeypatc
         docs.append(json.loads(res.stdout))
     assert docs[0]["completion_time_s"] == docs[1]["completion_time_s"]
     assert [u["hover_points"] for u in docs[0]["uavs"]] == [u["hover_points"] for u in docs[1]["uavs"]]
+
+
+def test_a_dask_worker_address_is_refused_as_not_the_scheduler(cluster):
+    from gcs.errors import GcsInputError
+    from gcs.parallel import executor
+
+    worker = next(iter(cluster.workers.values())).worker_address
+    with pytest.raises(GcsInputError, match=r"is open but is not a Dask scheduler \(a Dask Worker"):
+        with executor(scheduler=worker):
+            pass
+    with executor(scheduler=cluster.scheduler_address) as ex:  # the scheduler itself passes
+        assert ex is not None
