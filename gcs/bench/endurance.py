@@ -82,11 +82,11 @@ def run_one(sweep: str, x: float, seed: int, template, *, k: int = 3, speed: flo
         data_mbit = float(x)
     alt = float(template.default_altitude_m)
     problem = _problem(seed, k, speed, data_mbit, alt)
-    plan = solve(problem, algorithm, seed=seed)
-    plan = build_flight_plan(plan, template, speed_mps=speed).plan  # hovers as the template's items keep them
+    planned = solve(problem, algorithm, seed=seed)
+    plan = build_flight_plan(planned, template, speed_mps=speed).plan  # hovers as the template's items keep them
     e = template.energy
     try:
-        ep = plan_sorties(plan, template, e, alt, speed)
+        ep = plan_sorties(planned, template, e, alt, speed)  # the sorties round the planner's hovers themselves
     except EnergyShortfall as exc:
         return EnduranceRun(sweep, x, seed, k, speed, data_mbit, False, math.nan, plan.completion_time_s,
                             math.nan, 0, 0, math.nan, e.usable_wh, exc.missing_wh)

@@ -294,7 +294,9 @@ def make_plan(scenario: Scenario, settings: Settings, options: PlanOptions) -> P
     from gcs.mission.energy_out import energy_fields, sortie_missions
     from gcs.mission.sorties import adopt_flight_plan, energy_stage
 
-    energy_plan = energy_stage(plan, settings, options, warnings, scenario.frame, flight,
+    # the planner's hovers (lay.plan), not the flight plan's held ones: the sorties' items are built from them
+    # once, as the flight plan's are (held times fed back in were lengthened by the PX4 brake-in margin again)
+    energy_plan = energy_stage(lay.plan, settings, options, warnings, scenario.frame, flight,
                                None if scenario.airspace is None else scenario.airspace.airspace)
     energy_plan = adopt_flight_plan(energy_plan, flight, settings.energy, options.force, warnings)
     if energy_plan is not None and energy_plan.multi and len(flight.flying()) > 1:

@@ -228,9 +228,11 @@ def _sortie_route(stops, collections, i, j, depot, speed, home=None):
 
 
 def _flown(route, plan, template, frame, altitude, speed, pad=None, delay_s=0.0):
-    """(route as flown, TimedFlight, Mission) of one sortie from ``pad`` (default the depot) after a ground wait
-    of ``delay_s``, through the flight plan (gcs.mission.flight_plan): its exact items, decoded and timed as for
-    any drone, so the energy is integrated on what the autopilot flies."""
+    """(route, TimedFlight, Mission) of one sortie from ``pad`` (default the depot) after a ground wait of
+    ``delay_s``, through the flight plan (gcs.mission.flight_plan): its exact items, decoded and timed as for
+    any drone, so the energy is integrated on what the autopilot flies. The route returned is ``route`` itself,
+    with the planner's hover times: a sortie built again from it (``with_waits``) rounds and lengthens them once,
+    from the same source as the flight plan, not a second time from the times held."""
     from dataclasses import replace as _replace
 
     from gcs.mission.flight_plan import build_flight_plan
@@ -239,7 +241,7 @@ def _flown(route, plan, template, frame, altitude, speed, pad=None, delay_s=0.0)
     fp = build_flight_plan(_replace(plan, routes=(route,)), template, frame=frame, altitude_m=altitude,
                            speed_mps=speed, pads_xy=[pad], altitudes_m=[altitude], start_delays_s=[delay_s])
     d = fp.drones[0]
-    return d.route, d.timed, d.mission
+    return route, d.timed, d.mission
 
 
 def _drone_sorties(drone, route, plan, template, frame, e, limits, altitude, speed, step_s, max_sorties,
@@ -377,6 +379,6 @@ def adopt_flight_plan(energy_plan, flight, energy, force: bool, warnings: list):
             if not force:
                 raise EnergyShortfall(text)
             warnings.append(f"--force: {text}; the mission is written anyway and will end in a battery failsafe")
-        sortie = Sortie(d.drone, 1, df.route, df.timed, 0.0, wh, df.mission)
+        sortie = Sortie(d.drone, 1, d.sorties[0].route, df.timed, 0.0, wh, df.mission)  # planned hovers
         drones.append(replace(d, sorties=(sortie,)))
     return replace(energy_plan, drones=tuple(drones))

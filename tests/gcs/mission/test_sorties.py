@@ -223,3 +223,22 @@ def test_pass_through_waypoints_do_not_split_a_route_one_battery_flies():
     assert len(split_sorties(_costs(bare, (), (0.0, 0.0), e, limits, alt, cap, 0.0)).bounds) == 1
     split = split_sorties(_costs(cut, (), (0.0, 0.0), e, limits, alt, cap, 0.0))
     assert len(split.bounds) == 1 and max(split.energies_wh) <= cap
+
+
+def test_px4_sortie_hover_items_are_the_flight_plans_items_not_lengthened_twice():
+    """The sortie stage was fed the flight plan's held hover times, which build_mission then lengthened by the
+    PX4 brake-in margin (hold_lead_s + 1 ms) a second time: uav-1.plan hovered 3.3232 s where plan.json said
+    3.322 (examples/sensors.csv, --uavs 2, px4-multicopter, two sorties for drone 1)."""
+    planned = plan_mission(EXAMPLE, None, PlanOptions(uavs=2, template="px4-multicopter"))
+    assert any(len(d.sorties) > 1 for d in planned.energy_plan.drones)
+    checked = 0
+    for d in planned.energy_plan.drones:
+        own = {(it.x, it.y): it.param1 for it in planned.flight_plan.drones[d.drone - 1].mission.items
+               if it.command == 19}
+        for s in d.sorties:
+            for it in planned.sortie_missions[(d.drone, s.index)].items:
+                if it.command == 19 and (it.x, it.y) in own:
+                    assert it.param1 == own[(it.x, it.y)]  # the same float32 item, rounded once
+                    checked += 1
+    assert checked
+    _recheck(planned)
