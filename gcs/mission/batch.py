@@ -8,6 +8,12 @@ one-line error and the other files are planned. Rows are in file order, whatever
 
 On a cluster every worker reads the sensor file and writes the mission folder itself, so the files and OUT
 must be on a file system all workers see (the same machine, or a shared mount).
+
+OUT is written whole, as ``gcs plan`` writes its folder: every mission folder and summary.csv go into a new
+sibling folder, which then replaces OUT in one rename. So an earlier batch in OUT (a folder with a plan-batch
+summary.csv) is replaced as ``gcs plan`` replaces an earlier mission folder, with no stale mission folder of
+it left beside the new ones, and an interrupted batch leaves the earlier OUT as it was. Any other folder with
+files in it is refused, as ``gcs plan`` refuses one.
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ from gcs.errors import GcsInputError
 from gcs.parallel import executor
 
 __all__ = ["SUMMARY_COLUMNS", "SENSOR_SUFFIXES", "BatchRow", "find_sensor_files", "mission_dirs", "plan_one",
-           "plan_batch", "summary_csv"]
+           "plan_batch", "summary_csv", "check_batch_dir"]
 
 #: summary.csv, in the issue's words: file, n, k, T, T/LB, plan time, checks ok (and why a file failed).
 SUMMARY_COLUMNS = ("file", "n", "k", "T", "T/LB", "plan time", "checks ok", "mission", "error")
@@ -121,19 +127,49 @@ def plan_batch(dir_or_glob: str, out_dir, options, *, jobs: int | None = 1, sche
                progress=None) -> tuple[list[BatchRow], Path]:
     """Plan every sensor file of ``dir_or_glob`` into ``out_dir/<stem>/`` and write ``out_dir/summary.csv``.
     Returns (rows in file order, summary path). Options are checked once, before any file is planned."""
-    from gcs.mission.planning import check_out_dir, resolve_settings
+    import shutil
+
+    from gcs.mission.planning import resolve_settings
 
     files = find_sensor_files(dir_or_glob)
-    check_out_dir(out_dir)
+    check_batch_dir(out_dir)
     resolve_settings(options)  # a bad option is the user's one error, not one per file
     dirs = mission_dirs(files, out_dir)
-    specs = [(str(f.resolve()), str(d.resolve()), options) for f, d in zip(files, dirs)]
-    rows: list = [None] * len(specs)
-    with executor(jobs=jobs, scheduler=scheduler) as ex:
-        for i, row in ex.map_unordered(plan_one, specs):
-            rows[i] = row
-            if progress:
-                progress(1)
-    rows = [BatchRow(str(f), r.mission and str(d), r.n, r.k, r.completion_time_s, r.ratio_to_bound,
-                     r.plan_time_s, r.checks_ok, r.error) for f, d, r in zip(files, dirs, rows)]
-    return rows, atomic.write_text(Path(out_dir) / "summary.csv", summary_csv(rows))
+    building = atomic.new_folder(out_dir)  # OUT's replacement, renamed into place once complete
+    try:
+        specs = [(str(f.resolve()), str((building / d.name).resolve()), options) for f, d in zip(files, dirs)]
+        rows: list = [None] * len(specs)
+        with executor(jobs=jobs, scheduler=scheduler) as ex:
+            for i, row in ex.map_unordered(plan_one, specs):
+                rows[i] = row
+                if progress:
+                    progress(1)
+        rows = [BatchRow(str(f), r.mission and str(d), r.n, r.k, r.completion_time_s, r.ratio_to_bound,
+                         r.plan_time_s, r.checks_ok, r.error) for f, d, r in zip(files, dirs, rows)]
+        atomic.write_text(building / "summary.csv", summary_csv(rows))
+    except BaseException:
+        shutil.rmtree(building, ignore_errors=True)
+        raise
+    atomic.replace_folder(building, out_dir)
+    return rows, Path(out_dir) / "summary.csv"
+
+
+def _is_batch_dir(out: Path) -> bool:
+    try:
+        with open(out / "summary.csv", encoding="utf-8", newline="") as fh:
+            return next(csv.reader(fh), None) == list(SUMMARY_COLUMNS)
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def check_batch_dir(out_dir) -> None:
+    """Refuse, before any planning, an ``--out`` that cannot become a plan-batch folder: a file, a folder with
+    other files that no plan-batch wrote (no summary.csv with its header), or one that cannot be written."""
+    from gcs.mission.planning import check_out_dir
+
+    out = Path(out_dir)
+    if out.is_dir() and any(out.iterdir()) and not _is_batch_dir(out):
+        raise GcsInputError("is a folder with other files and no plan-batch summary.csv: not replacing it "
+                            "(choose an empty or new folder, or the --out of an earlier plan-batch)",
+                            file=str(out), field="--out")
+    check_out_dir(out if not out.is_dir() else out.absolute().parent / f".{out.name}.probe")

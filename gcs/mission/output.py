@@ -14,9 +14,9 @@ import json
 import logging
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
+from gcs import atomic
 from gcs.errors import GcsInputError
 
 __all__ = ["check_out_dir", "render_files", "write_outputs", "verify_folder", "FolderMismatch", "sha256_hex"]
@@ -95,36 +95,18 @@ def write_outputs(planned, out_dir, *, plot: bool = False, map: bool = False) ->
     planned.document["files"] = [{"name": n, "sha256": sha256_hex(b)} for n, b in sorted(files.items())]
     files["plan.json"] = dumps(planned.document).encode("utf-8")
 
-    parent = out.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    new = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=parent))
-    old = None
+    new = atomic.new_folder(out)
     try:
-        os.chmod(new, 0o777 & ~_umask())
         for name, data in files.items():
             with open(new / name, "wb") as fh:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=parent))
-            os.rmdir(old)
-            os.replace(out, old)
-        os.replace(new, out)
     except BaseException:
         shutil.rmtree(new, ignore_errors=True)
-        if old is not None and old.exists() and not out.exists():
-            os.replace(old, out)  # put the earlier folder back
         raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    atomic.replace_folder(new, out)
     return [out / name for name in files]
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def verify_folder(plan_dir) -> None:

@@ -68,3 +68,47 @@ def test_nothing_to_plan_is_one_line(tmp_path):
     res = CliRunner().invoke(main, ["plan-batch", str(tmp_path / "none-*.csv"), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and "gcs: error:" in res.output and "matches no file" in res.output
     assert not (tmp_path / "o").exists()
+
+
+def _batch(fields, out):
+    return CliRunner().invoke(main, ["plan-batch", str(fields), "-k", "1", "--out", str(out), "--jobs", "1",
+                                     "--algorithm", "FHF"])
+
+
+def test_an_earlier_batch_is_replaced_whole_and_any_other_folder_refused(tmp_path):
+    """Before: a second plan-batch into its own --out was refused ('a folder with other files and no plan.json'),
+    while gcs plan replaces its own earlier folder."""
+    fields, out = tmp_path / "fields", tmp_path / "out"
+    fields.mkdir()
+    for name in ("a", "b"):
+        _field(fields / f"{name}.csv", ord(name))
+    assert _batch(fields, out).exit_code == 0
+    (fields / "b.csv").unlink()
+    _field(fields / "c.csv", 3)
+    res = _batch(fields, out)
+    assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in out.iterdir()) == ["a", "c", "summary.csv"]  # b's old folder is gone
+    with open(out / "summary.csv") as fh:
+        assert [r["mission"] for r in csv.DictReader(fh)] == [str(out / "a"), str(out / "c")]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out.")]  # no temporary folder left
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    res = _batch(fields, other)
+    assert res.exit_code == 2 and "no plan-batch summary.csv: not replacing it" in res.stderr
+    assert sorted(p.name for p in other.iterdir()) == ["notes.txt"]
+
+
+def test_an_interrupted_batch_leaves_the_earlier_folder_as_it_was(tmp_path, monkeypatch):
+    import gcs.mission.batch
+
+    fields, out = tmp_path / "fields", tmp_path / "out"
+    fields.mkdir()
+    _field(fields / "a.csv", 1)
+    assert _batch(fields, out).exit_code == 0
+    before = (out / "summary.csv").read_text()
+    _field(fields / "b.csv", 2)
+    monkeypatch.setattr(gcs.mission.batch, "summary_csv", lambda rows: (_ for _ in ()).throw(KeyboardInterrupt))
+    _batch(fields, out)
+    assert (out / "summary.csv").read_text() == before and sorted(p.name for p in out.iterdir()) == ["a", "summary.csv"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out.")]
