@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["DEFAULT_MU_MAX_M", "Pieces", "route_pieces", "piece_sensor_pairs", "AdaptivePieces", "refine_pieces",
+__all__ = ["DEFAULT_MU_MAX_M", "LONG_LEG_PIECES", "Pieces", "route_pieces", "piece_sensor_pairs", "AdaptivePieces", "refine_pieces",
            "best_pairs", "split_shared"]
 
 #: Longest flight piece (m). 50 m is 1 s at the paper's 50 m/s; halving it changes FLY's T by well under 1 %
@@ -59,10 +59,20 @@ class Pieces:
         return len(self.leg)
 
 
-def route_pieces(depot_xy, stops_xy, mu_max_m: float = DEFAULT_MU_MAX_M) -> Pieces:
+#: A leg cut into more uniform pieces than this (100 km at the default 50 m) is cut only where a sensor can
+#: hear it when ``route_pieces`` is given the sensors: no leg of a real field is that long (a multirotor's
+#: battery flies 10-40 km), so the paper's figures and every ordinary plan keep exactly their pieces, while a
+#: sensor 10,000 km away in an x/y file no longer makes 200,000 pieces per leg (gcs plan ran for minutes).
+LONG_LEG_PIECES = 2000
+
+
+def route_pieces(depot_xy, stops_xy, mu_max_m: float = DEFAULT_MU_MAX_M, reach=None) -> Pieces:
     """Pieces of the closed route depot -> stops -> depot, each at most ``mu_max_m`` long.
 
-    Zero-length legs (a stop on the depot, two stops at one place) give no piece.
+    Zero-length legs (a stop on the depot, two stops at one place) give no piece. ``reach`` = (sensors_xy,
+    radius_m): on a leg of more than ``LONG_LEG_PIECES`` pieces, each run of pieces no sensor's disc touches is
+    one piece (it carries no data: the LP only needs its flight time); the pieces a sensor may hear are the
+    uniform ones, exactly.
     """
     if not (math.isfinite(mu_max_m) and mu_max_m > 0):
         raise ValueError(f"mu_max_m must be a positive number, not {mu_max_m!r}")
@@ -76,18 +86,61 @@ def route_pieces(depot_xy, stops_xy, mu_max_m: float = DEFAULT_MU_MAX_M) -> Piec
     leg_len = np.hypot(*(b - a).T)
     count = np.where(leg_len > 0, np.ceil(leg_len / mu_max_m - 1e-9).astype(int), 0)
     count = np.maximum(count, (leg_len > 0).astype(int))
-    leg = np.repeat(np.arange(len(leg_len)), count)
+    long = np.flatnonzero(count > LONG_LEG_PIECES) if reach is not None else np.zeros(0, int)
+    uniform = count.copy()
+    uniform[long] = 0
+    leg = np.repeat(np.arange(len(leg_len)), uniform)
     # Piece i of a leg cut into c pieces runs from fraction i/c to (i+1)/c of the leg.
-    first = np.repeat(np.cumsum(count) - count, count)
-    i = np.arange(len(leg)) - first
+    first = np.repeat(np.cumsum(uniform) - uniform, uniform)
+    i0 = np.arange(len(leg)) - first
+    i1 = i0 + 1
+    if len(long):
+        cuts = [_heard_cuts(a[g], b[g], int(count[g]), reach) for g in long]
+        leg = np.concatenate([leg] + [np.full(len(c) - 1, g) for g, c in zip(long, cuts)])
+        i0 = np.concatenate([i0] + [c[:-1] for c in cuts])
+        i1 = np.concatenate([i1] + [c[1:] for c in cuts])
+        order = np.argsort(leg, kind="stable")
+        leg, i0, i1 = leg[order], i0[order], i1[order]
     c = count[leg]
-    t0 = (i / c)[:, None]
-    t1 = ((i + 1) / c)[:, None]
+    t0 = (i0 / c)[:, None]
+    t1 = (i1 / c)[:, None]
     start = a[leg] + t0 * (b - a)[leg]
     end = a[leg] + t1 * (b - a)[leg]
     # The last piece of a leg ends exactly on the leg's end point, so lengths add up to the leg's.
     length = np.hypot(*(end - start).T)
     return Pieces(leg, start, end, length)
+
+
+def _heard_cuts(a, b, count: int, reach) -> np.ndarray:
+    """Boundary indices (0 .. count, increasing) of one leg a -> b cut into ``count`` uniform pieces, keeping
+    every piece that touches a sensor's disc and joining each run of the others into one piece."""
+    sensors, radius = reach
+    sensors = np.asarray(sensors, float).reshape(-1, 2)
+    d = b - a
+    length = float(np.hypot(*d))
+    u = d / length
+    rel = sensors - a
+    along = rel @ u
+    across = np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0])
+    near = across <= radius
+    half = np.sqrt(np.maximum(radius ** 2 - across[near] ** 2, 0.0))
+    step = length / count
+    lo = np.clip(np.floor((along[near] - half) / step) - 1, 0, count).astype(int)
+    hi = np.clip(np.ceil((along[near] + half) / step) + 1, 0, count).astype(int)
+    # the heard ranges of boundaries, merged (no array of the leg's whole count: it may be huge)
+    parts = [np.array([0, count])]
+    order = np.argsort(lo, kind="stable")
+    run_lo = run_hi = None
+    for x, y in zip(lo[order], hi[order]):
+        if run_hi is not None and x <= run_hi:
+            run_hi = max(run_hi, y)
+            continue
+        if run_hi is not None:
+            parts.append(np.arange(run_lo, run_hi + 1))
+        run_lo, run_hi = x, y
+    if run_hi is not None:
+        parts.append(np.arange(run_lo, run_hi + 1))
+    return np.unique(np.concatenate(parts))
 
 
 def piece_sensor_pairs(pieces: Pieces, sensors_xy, radius_m: float, tree: cKDTree | None = None):

@@ -204,7 +204,7 @@ def allocate_routes(problem: Problem, plan: Plan, *, mu_max_m: float = DEFAULT_M
     piece_time, piece_data = [], []
     offset = 0
     for i, route in enumerate(routes):
-        pieces = route_pieces(plan.depot_xy, [s.xy for s in route.stops], mu_max_m)
+        pieces = route_pieces(plan.depot_xy, [s.xy for s in route.stops], mu_max_m, reach=(xy, problem.radius))
         if fine is not None:
             own = xy[(owner == i) & (problem.data_bits > 0)]
             pieces = refine_pieces(pieces, own, ch.rate, problem.radius, fine)

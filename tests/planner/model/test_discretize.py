@@ -168,3 +168,30 @@ def test_split_shared_leaves_pieces_nobody_uses_or_with_a_flat_rate():
     sub_start, sub_end, parent = split_shared(start, end, [0], [[0.0, 0.0]], _RATE, AdaptivePieces(0.05, 0.5))
     assert list(parent).count(1) == 1 and np.allclose(sub_start[parent == 1], start[1])
     assert list(parent).count(0) > 4
+
+
+def test_a_leg_to_a_sensor_ten_thousand_km_away_is_cut_only_where_a_sensor_hears_it():
+    """An x/y file with one sensor 10,000 km out made 400,150 pieces (gcs plan ran for minutes in the LP and its
+    pairs); the runs no sensor hears are one piece each, the others are the uniform pieces exactly."""
+    from planner.model.discretize import LONG_LEG_PIECES
+
+    rng = np.random.default_rng(0)
+    sensors = np.vstack([rng.uniform(0, 3000, (30, 2)), [[1e7, 0.0]]])
+    stops = np.vstack([sensors[:5], [[1e7, 0.0]]])
+    uniform = route_pieces([0, 0], stops, 50.0)
+    heard = route_pieces([0, 0], stops, 50.0, reach=(sensors, 200.0))
+    assert len(uniform) == 400150 and len(heard) < 300
+    assert heard.length_m.sum() == pytest.approx(uniform.length_m.sum(), rel=1e-12)
+    assert np.all(np.diff(heard.leg) >= 0)
+    same = {(tuple(s), tuple(e)) for s, e in zip(uniform.start, uniform.end)}
+    short = heard.length_m <= 50.0 + 1e-9
+    assert all((tuple(s), tuple(e)) in same for s, e in zip(heard.start[short], heard.end[short]))
+    # every (piece, sensor) pair of the uniform cut is there, on the same piece
+    pu, ju, fu = piece_sensor_pairs(uniform, sensors, 200.0)
+    ph, jh, fh = piece_sensor_pairs(heard, sensors, 200.0)
+    assert sorted(zip(ju, np.round(fu, 9))) == sorted(zip(jh, np.round(fh, 9)))
+    # legs of ordinary length are not touched at all
+    near = route_pieces([0, 0], sensors[:8], 50.0, reach=(sensors, 200.0))
+    plain = route_pieces([0, 0], sensors[:8], 50.0)
+    assert np.array_equal(near.start, plain.start) and np.array_equal(near.end, plain.end)
+    assert LONG_LEG_PIECES * 50.0 >= 100e3
