@@ -9,7 +9,7 @@ Protocol (https://mavlink.io/en/services/mission.html), vehicle side:
 
 - Upload: MISSION_COUNT(n) -> MISSION_REQUEST_INT(0) ... each MISSION_ITEM_INT(seq) accepted in order ->
   MISSION_REQUEST_INT(seq + 1) ... -> MISSION_ACK(ACCEPTED) after the last item. ``n`` above the capacity
-  -> MISSION_ACK(NO_SPACE); ``n`` = 0 clears and acknowledges. A duplicate of the item just stored is
+  (``capacity`` for the mission, ``fence_capacity`` for the fence: ``FENCE_CAPACITY``) -> MISSION_ACK(NO_SPACE); ``n`` = 0 clears and acknowledges. A duplicate of the item just stored is
   ignored; an older item means the ground station went back (MAVSDK does after a late duplicate request),
   so the transfer continues from that item; an item beyond the one requested ->
   MISSION_ACK(INVALID_SEQUENCE), which ends the transfer. A request that stays unanswered is repeated at most
@@ -55,12 +55,18 @@ __all__ = [
     "addressed_to",
     "MISSION_TYPES",
     "UPLOAD_TIMING",
+    "FENCE_CAPACITY",
 ]
 
 #: (re-request interval s, re-requests before giving up) of the vehicle side of an upload, as the firmware does:
 #: ArduPilot's MissionItemProtocol re-requests every 1 s and cancels after 8 s without an item; PX4's
 #: MavlinkMissionManager re-requests every 250 ms (_retry_timeout) and gives up after 5 s (_action_timeout).
 UPLOAD_TIMING = {"ardupilot": (1.0, 8), "px4": (0.25, 20)}
+
+#: Fence items a vehicle stores (None: not limited here). PX4's dataman keeps DM_KEY_FENCE_POINTS_MAX =
+#: GEOFENCE_MAX_VERTICES = 64 fence items (every polygon vertex is one) on flight hardware and in SITL; ArduPilot's
+#: fence storage depends on the board (its per-polygon 8-bit vertex count is the ground station's business).
+FENCE_CAPACITY = {"px4": 64, "ardupilot": None}
 
 MISSION_TYPES = (
     mavlink.MAV_MISSION_TYPE_MISSION,
@@ -156,11 +162,12 @@ class MissionStore:
     def __init__(self, sys_id: int, comp_id: int = mavlink.MAV_COMP_ID_AUTOPILOT1, *, capacity: int = 500,
                  atomic: bool = True, home_at_seq0: bool = False, whole_seconds: bool = False,
                  home: Callable[[], tuple[int, int, float]] = lambda: (0, 0, 0.0),
-                 request_timeout_s: float = 0.25, max_retries: int = 5,
+                 request_timeout_s: float = 0.25, max_retries: int = 5, fence_capacity: int | None = None,
                  on_change: Callable[[int], None] | None = None, log: Callable[[str], None] | None = None):
         self.sys_id = sys_id
         self.comp_id = comp_id
         self.capacity = capacity
+        self.fence_capacity = fence_capacity
         self.atomic = atomic
         self.home_at_seq0 = home_at_seq0
         self.whole_seconds = whole_seconds
@@ -256,9 +263,10 @@ class MissionStore:
         # The same ground station may start again at any time (ArduPilot frees the upload and restarts): after
         # a failed attempt that is how it retries, and a repeated count before item 0 is the same thing.
         self.log(f"MISSION_COUNT {msg.count} (type {mission_type}) from {partner[0]}/{partner[1]}")
-        if msg.count > self.capacity:
+        room = self.fence_capacity if mission_type == mavlink.MAV_MISSION_TYPE_FENCE else self.capacity
+        if room is not None and msg.count > room:
             self._upload = None
-            self.log(f"rejected: {msg.count} items > capacity {self.capacity}")
+            self.log(f"rejected: {msg.count} items > capacity {room}")
             return [self._ack(partner, mavlink.MAV_MISSION_NO_SPACE, mission_type)]
         if msg.count == 0:
             self._upload = None

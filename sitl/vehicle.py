@@ -20,7 +20,7 @@ from sitl import commands, telemetry
 from sitl.fence import CHECK_S, FenceMonitor
 from sitl.firmware import KINEMATICS
 from sitl.flight import Event, Flight, FlightConfig
-from sitl.mission_store import UPLOAD_TIMING, MissionStore, addressed_to
+from sitl.mission_store import FENCE_CAPACITY, UPLOAD_TIMING, MissionStore, addressed_to
 from sitl.modes import FIRMWARES, custom_mode, decode_mode
 
 __all__ = ["VehicleConfig", "SimClock", "Vehicle"]
@@ -80,7 +80,8 @@ class Vehicle:
         retry_s, retries = UPLOAD_TIMING[config.firmware]
         self.store = store or MissionStore(
             config.sys_id, config.comp_id, capacity=config.capacity, atomic=not ardupilot,
-            home_at_seq0=ardupilot, whole_seconds=ardupilot, request_timeout_s=retry_s, max_retries=retries)
+            home_at_seq0=ardupilot, whole_seconds=ardupilot, request_timeout_s=retry_s, max_retries=retries,
+            fence_capacity=FENCE_CAPACITY[config.firmware])
         self.store.home = self._home_e7
         self.store.log = self._log
         self.fence = FenceMonitor(config.home_lat_deg, config.home_lon_deg)

@@ -62,7 +62,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.fleet import Fleet
 from sitl.link import UdpLink
-from sitl.mission_store import UPLOAD_TIMING, MissionItem, MissionStore, addressed_to
+from sitl.mission_store import FENCE_CAPACITY, UPLOAD_TIMING, MissionItem, MissionStore, addressed_to
 from sitl.vehicle import SimClock, Vehicle, VehicleConfig
 
 __all__ = ["Faults", "MockVehicle", "MissionItem"]
@@ -203,7 +203,8 @@ class MockVehicle:
             retry_s, retries = UPLOAD_TIMING[firmware]
             store = _FaultyStore(sys_id, config.comp_id, capacity=capacity, atomic=firmware != "ardupilot",
                                  home_at_seq0=firmware == "ardupilot", whole_seconds=firmware == "ardupilot",
-                                 request_timeout_s=retry_s, max_retries=retries, faults=store_faults)
+                                 request_timeout_s=retry_s, max_retries=retries, faults=store_faults,
+                                 fence_capacity=FENCE_CAPACITY[firmware])
             self._vehicles[sys_id] = _RecordingVehicle(config, clock, store)
         targets = [("127.0.0.1", client_port)] if client_port else []
         self.link = _FaultyLink(faults, targets, self._silent_all)

@@ -368,6 +368,9 @@ def plan_mission(sensors_path, out_dir=None, options: PlanOptions = PlanOptions(
         unit = "" if scenario.frame is not None else " m"
         note(f"no --home given: launching from the centre of the sensors' bounding box, {a:.7f}{unit}, "
              f"{b:.7f}{unit}")
+    from gcs.mission.capacity import with_storage_check
+
+    planned = with_storage_check(planned)  # the autopilot's mission and fence storage
     if not planned.checks.ok and not options.force:
         raise GcsCheckError(planned.checks.failures)
     if out_dir is not None:

@@ -184,3 +184,17 @@ def test_ardupilot_keeps_hold_times_in_whole_seconds():
     store.handle(_msg("mission_item_int", 1, 1, 0, 3, mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1, float("nan"), 0, 0,
                       0, 1, 1, 30.0, 0), 0.0)
     assert store.items()[0].param1 == 0.0  # NaN ("unset") is no hold
+
+
+def test_a_fence_over_the_stores_fence_capacity_gets_no_space_and_a_mission_is_not_limited_by_it():
+    from sitl.mission_store import FENCE_CAPACITY
+
+    assert FENCE_CAPACITY["px4"] == 64
+    store = MissionStore(1, capacity=500, fence_capacity=64)
+    (ack,) = store.handle(_msg("mission_count", 1, 1, 65, mavlink.MAV_MISSION_TYPE_FENCE), 0.0)
+    assert ack.get_type() == "MISSION_ACK" and ack.type == mavlink.MAV_MISSION_NO_SPACE and ack.mission_type == 1
+    (req,) = store.handle(_msg("mission_count", 1, 1, 64, mavlink.MAV_MISSION_TYPE_FENCE), 0.1)
+    assert req.get_type() == "MISSION_REQUEST_INT"
+    other = MissionStore(1, capacity=500, fence_capacity=64)
+    (req,) = other.handle(_msg("mission_count", 1, 1, 400, mavlink.MAV_MISSION_TYPE_MISSION), 0.0)
+    assert req.get_type() == "MISSION_REQUEST_INT"
