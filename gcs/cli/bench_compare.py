@@ -97,10 +97,10 @@ def compare(seeds, out_dir, figures, values_text, data_sweep, flight, sizes_text
     try:
         figs = tuple(int(f) for f in figures.split(",") if f.strip())
     except ValueError:
-        raise click.BadParameter(f"--figures must be comma-separated numbers, not {figures!r}")
+        raise click.BadParameter(f"must be comma-separated numbers, not {figures!r}", param_hint="--figures")
     bad = [f for f in figs if f not in bp.FIGURES]
     if bad:
-        raise click.BadParameter(f"unknown figure {bad[0]}; choose from 5, 6, 7, 8")
+        raise click.BadParameter(f"unknown figure {bad[0]}; choose from 5, 6, 7, 8", param_hint="--figures")
     values = _values(values_text, figs, bp.FIGURES)
     budgeted = f"GCS@{budget_s:g}s" if budget_s is not None else None
     algorithms = tuple(dict.fromkeys(("FLY", "FHF", bc.BASELINE, bc.BASELINE_AP, DEFAULT_ALGORITHM, "GCS")

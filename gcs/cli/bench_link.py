@@ -18,11 +18,31 @@ def _floats(text: str) -> tuple[float, ...]:
     return tuple(float(v) for v in text.split(",") if v.strip())
 
 
+def _check_grid(grid: dict) -> None:
+    """Every value of the grid in its range, refused in one line naming the option before any run starts (a
+    loss of 2 used to end in a traceback from the radio, after the first vehicles had started)."""
+    for loss in grid["--loss"]:
+        if not 0.0 <= loss < 1.0:
+            raise click.BadParameter(f"a loss fraction is in [0, 1), not {loss:g}", param_hint="--loss")
+    for n in grid["--items"]:
+        if n != int(n) or not 1 <= n <= _MAX_ITEMS:
+            raise click.BadParameter(f"a mission size is a whole number of items in 1..{_MAX_ITEMS}, not {n:g}",
+                                     param_hint="--items")
+    for b in grid["--baud"]:
+        if b != int(b) or b < 0:
+            raise click.BadParameter(f"a byte rate is a whole number of bits/s >= 0 (0 = no limit), not {b:g}",
+                                     param_hint="--baud")
+
+
+#: The simulated vehicle's default mission capacity (gcs sitl --capacity): a larger mission gets NO_SPACE.
+_MAX_ITEMS = 500
+
+
 @click.command()
 @click.option("--loss", "losses", default="0,0.1,0.2,0.3", show_default=True,
               help="Loss fractions each way to try, comma-separated.")
 @click.option("--items", "items", default="10,50", show_default=True,
-              help="Mission sizes (MAVLink items) to try, comma-separated (10-500).")
+              help="Mission sizes (MAVLink items) to try, comma-separated (1-500).")
 @click.option("--baud", "bauds", default="57600", show_default=True,
               help="Radio byte rates (bits/s) to try, comma-separated; 0 = no limit.")
 @click.option("--firmware", type=click.Choice(["ardupilot", "px4"]), default="ardupilot", show_default=True,
@@ -58,11 +78,17 @@ def link(losses, items, bauds, firmware, runs, methods, timeout_s, retry_timeout
     if scheduler is None:
         jobs = jobs or DEFAULT_JOBS
 
-    try:
-        cases = [LinkCase(loss, int(n), int(b) or None, firmware) for loss in _floats(losses)
-                 for n in _floats(items) for b in _floats(bauds)]
-    except ValueError:
-        raise click.BadParameter("expected comma-separated numbers", param_hint="--loss/--items/--baud") from None
+    grid = {}
+    for hint, text in (("--loss", losses), ("--items", items), ("--baud", bauds)):
+        try:
+            grid[hint] = _floats(text)
+        except ValueError:
+            raise click.BadParameter(f"expected comma-separated numbers, not {text!r}", param_hint=hint) from None
+        if not grid[hint]:
+            raise click.BadParameter("give at least one value", param_hint=hint)
+    _check_grid(grid)
+    cases = [LinkCase(loss, int(n), int(b) or None, firmware) for loss in grid["--loss"]
+             for n in grid["--items"] for b in grid["--baud"]]
     with tempfile.TemporaryDirectory() as tmp:
         rows = run_link_bench(cases, runs=runs, methods=methods or ("ours", "mavsdk", "start"),
                               timeout_s=timeout_s, seed=seed, workdir=Path(tmp), jobs=jobs, via=via,

@@ -35,7 +35,8 @@ def _hint(err: click.BadParameter) -> str | None:
     if param is None:
         return None
     if isinstance(param, click.Option):
-        return max(param.opts, key=len)  # the long name: "--uavs", not "-k"
+        # the first long name, the option's own: "--uavs", not "-k", nor an old alias such as "--vehicles"
+        return next((o for o in param.opts if o.startswith("--")), max(param.opts, key=len))
     return param.human_readable_name
 
 

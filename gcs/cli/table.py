@@ -5,6 +5,11 @@ from __future__ import annotations
 __all__ = ["plan_table"]
 
 
+def _count(n: int, noun: str) -> str:
+    """``1 sortie``, ``3 sorties``, ``0 battery swaps``."""
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def _fmt_s(seconds: float) -> str:
     """"1372.4 s (0:22:52)": seconds as plan.json has them, and h:mm:ss for people."""
     whole = int(round(float(seconds)))
@@ -54,8 +59,8 @@ def plan_table(doc: dict) -> str:
     if energy:
         p = energy["params"]
         lines.append(f"energy: battery {p['battery_wh']:g} Wh, {p['reserve_fraction']:.0%} reserve, usable "
-                     f"{energy['usable_wh']:g} Wh per sortie; {energy['sorties']} sorties, {energy['swaps']} "
-                     f"battery swaps of {p['battery_swap_s']:g} s" + ("" if energy["ok"] else "  OVER THE BATTERY"))
+                     f"{energy['usable_wh']:g} Wh per sortie; {_count(energy['sorties'], 'sortie')}, "
+                     f"{_count(energy['swaps'], 'battery swap')} of {p['battery_swap_s']:g} s" + ("" if energy["ok"] else "  OVER THE BATTERY"))
     served = doc["sensors_served"]
     count = served["served"] if served["served"] is not None else "?"
     lines.append(f"sensors served: {count} of {served['total']}" + ("" if served["ok"] else "  NOT ALL SERVED"))

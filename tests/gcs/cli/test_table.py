@@ -45,5 +45,5 @@ def test_energy_columns_and_line():
                      "usable_wh": 59.2, "sorties": 2, "swaps": 1, "ok": True}
     lines = plan_table(doc).splitlines()
     assert lines[2].split()[-3:] == ["2", "71.2", "12%"]
-    assert "energy: battery 74 Wh, 20% reserve, usable 59.2 Wh per sortie; 2 sorties, 1 battery swaps of 120 s" \
+    assert "energy: battery 74 Wh, 20% reserve, usable 59.2 Wh per sortie; 2 sorties, 1 battery swap of 120 s" \
         in lines

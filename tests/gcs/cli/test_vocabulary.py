@@ -79,6 +79,15 @@ def test_every_default_is_shown(where, cmd, opt):
     (["sitl", "--connection", "tcp://x:1"], "--connection"),
     (["upload", "--sys-id", "0"], "--sys-id"),
     (["fly", "--sys-id", "a"], "--sys-id"),
+    (["sitl", "--uavs", "0"], "--uavs"),  # not its old alias --vehicles, the longest name
+    (["sitl", "-n", "0"], "--uavs"),
+    (["bench", "compare", "--figures", "9"], "--figures"),
+    (["bench", "compare", "--figures", "x"], "--figures"),
+    (["bench", "link", "--loss", "2"], "--loss"),  # was a traceback from the radio, exit 1
+    (["bench", "link", "--loss", "-0.1"], "--loss"),
+    (["bench", "link", "--items", "0"], "--items"),
+    (["bench", "link", "--baud", "-5"], "--baud"),
+    (["bench", "link", "--baud", "abc"], "--baud"),
 ])
 def test_one_error_style_blames_the_right_option(args, blamed, tmp_path):
     result = CliRunner().invoke(main, args + (["--out", str(tmp_path / "m")] if args[0] == "plan" else []))
