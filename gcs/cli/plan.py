@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
 from planner.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
@@ -148,7 +150,8 @@ def plan(sensors, uavs, max_uavs, home, radius, altitude, speed, battery_wh, res
     elif sensors is None:
         raise GcsInputError("missing: a sensor file (CSV or GeoJSON), or --revisit FLY.json", field="SENSORS")
     else:
-        planned = plan_mission(sensors, out_dir, options, note=note)
+        with _TerminalBar("--speed auto") as progress:
+            planned = plan_mission(sensors, out_dir, options, note=note, progress=progress)
     for w in planned.warnings:
         click.echo(f"gcs: warning: {w}", err=True)
     for f in planned.checks.failures:  # only with --force: otherwise plan_mission refused
@@ -159,3 +162,29 @@ def plan(sensors, uavs, max_uavs, home, radius, altitude, speed, battery_wh, res
         click.echo(plan_table(planned.document))
     click.echo(f"gcs: wrote {out_dir}/", err=True)
 
+
+class _TerminalBar:
+    """``progress(done, total)`` as a click progress bar on stderr when it is a terminal (nothing when piped);
+    the bar is drawn from the first call, when the total is known, and closed at the last or on leaving."""
+
+    def __init__(self, label: str):
+        self.label, self.bar = label, None
+
+    def __enter__(self):
+        return self if sys.stderr.isatty() else None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            self.bar = click.progressbar(length=total, label=self.label, file=sys.stderr)
+            self.bar.__enter__()
+        self.bar.update(done - self.bar.pos)
+        if done >= total:
+            self._close()
+
+    def _close(self) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+            self.bar = None
+
+    def __exit__(self, *exc) -> None:
+        self._close()

@@ -96,8 +96,9 @@ def speed_candidates(template, energy) -> list[float]:
     return sorted(v for v in grid if v > 0)
 
 
-def auto_speed(sensors_path, options, note=None):
-    """(speed, PlannedMission) with the least completion time within the battery (see the module docstring)."""
+def auto_speed(sensors_path, options, note=None, progress=None):
+    """(speed, PlannedMission) with the least completion time within the battery (see the module docstring).
+    ``progress(done, total)`` hears after each candidate speed's whole plan (the CLI's progress bar)."""
     from gcs.mission.templates import load_template
 
     template = load_template(options.template)
@@ -107,8 +108,11 @@ def auto_speed(sensors_path, options, note=None):
 
     energy = energy_with_overrides(template.energy, options.battery_wh, options.reserve)
     best, last_short, tried = None, None, []
-    for v in speed_candidates(template, energy):
+    speeds = speed_candidates(template, energy)
+    for i, v in enumerate(speeds, 1):
         planned, short = try_plan(sensors_path, replace(options, speed_mps=v))
+        if progress is not None:
+            progress(i, len(speeds))
         if planned is None:
             last_short = short
             tried.append(f"{v:g}: no fit")
@@ -159,9 +163,10 @@ def _cruise_too_slow(sensors_path, options):
     return None if why is None else (v, fallback_note(settings.template, v, why))
 
 
-def plan_auto(sensors_path, options, note=None):
+def plan_auto(sensors_path, options, note=None, progress=None):
     """(PlannedMission, options as chosen) for ``uavs="auto"`` and/or ``speed_mps="auto"``. With both, every
-    candidate speed gets its own fewest-drones search; the fewest drones win, then the shortest time."""
+    candidate speed gets its own fewest-drones search; the fewest drones win, then the shortest time.
+    ``progress(done, total)`` counts the candidate speeds of ``speed_mps="auto"``."""
     auto_k, auto_v = options.uavs == "auto", options.speed_mps == "auto"
     base = replace(options, uavs=1 if auto_k else options.uavs, speed_mps=None if auto_v else options.speed_mps)
     if auto_k and not auto_v:
@@ -177,7 +182,7 @@ def plan_auto(sensors_path, options, note=None):
             planned.document["speed_choice"] = speed_choice(planned.settings.template, why[0], "battery", why[1])
         return planned, replace(base, uavs=k)
     if auto_v and not auto_k:
-        v, planned = auto_speed(sensors_path, base, note)
+        v, planned = auto_speed(sensors_path, base, note, progress)
         return planned, replace(base, speed_mps=v)
     from gcs.mission.templates import load_template
     from gcs.mission.energy_block import energy_with_overrides
@@ -185,12 +190,16 @@ def plan_auto(sensors_path, options, note=None):
     template = load_template(options.template)
     energy = energy_with_overrides(template.energy, options.battery_wh, options.reserve)
     best, err = None, None
-    for v in speed_candidates(template, energy):
+    speeds = speed_candidates(template, energy)
+    for i, v in enumerate(speeds, 1):
         try:
             k, planned = auto_uavs(sensors_path, replace(base, speed_mps=v), options.max_uavs)
         except GcsEnergyError as exc:
             err = exc
             continue
+        finally:
+            if progress is not None:
+                progress(i, len(speeds))
         key = (k, planned.energy_plan.completion_time_s)
         if best is None or key < best[0]:
             best = (key, v, planned)

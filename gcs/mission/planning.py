@@ -329,11 +329,13 @@ def make_plan_within_battery(sensors_path, scenario, settings, options):
         raise refusal(sensors_path, options, exc, options.max_uavs) from None
 
 
-def plan_mission(sensors_path, out_dir=None, options: PlanOptions = PlanOptions(), note=None) -> PlannedMission:
+def plan_mission(sensors_path, out_dir=None, options: PlanOptions = PlanOptions(), note=None,
+                 progress=None) -> PlannedMission:
     """The whole of ``gcs plan``: check, plan and (when ``out_dir`` is given) write. Raises ``GcsInputError``
     for bad input before anything is planned or written, ``GcsCheckError`` when the flight plan fails a check
     (nothing written; ``options.force`` writes it anyway, plan.json saying ``"checks": {"ok": false, ...}``).
-    ``note(text)`` hears about choices made for the user (the default home)."""
+    ``note(text)`` hears about choices made for the user (the default home); ``progress(done, total)`` about
+    the whole plans a ``--speed auto`` search has made (gcs.mission.endurance)."""
     if out_dir is not None:
         check_out_dir(out_dir)
     if options.map:
@@ -346,7 +348,7 @@ def plan_mission(sensors_path, out_dir=None, options: PlanOptions = PlanOptions(
         from gcs.mission.cruise import speed_choice
 
         asked = options.speed_mps
-        planned, options = plan_auto(sensors_path, options, note)
+        planned, options = plan_auto(sensors_path, options, note, progress)
         scenario = planned.scenario
         source = "--speed auto" if asked == "auto" else "template" if asked is None else "--speed"
         planned.document.setdefault("speed_choice", speed_choice(planned.settings.template,
