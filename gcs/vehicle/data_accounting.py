@@ -153,7 +153,8 @@ class DataWatch:
     def live(self, sys_id: int) -> str:
         with self._lock:
             got = self._latest(sys_id)
-        return f"  data {got.get('RX_MBIT', 0.0):8.1f} of {self.planned.get(sys_id, 0.0):.1f} Mbit"
+        rx = got.get("RX_MBIT")  # none yet: nothing measured (no payload radio), not 0 collected
+        return f"  data {'-' if rx is None else f'{rx:.1f}':>8} of {self.planned.get(sys_id, 0.0):.1f} Mbit"
 
     def report(self) -> DataReport:
         with self._lock:

@@ -41,6 +41,7 @@ def test_sums_drones_takes_latest_values_and_names_shortfalls():
     assert report.collected_mbit == {1: pytest.approx(8.5), 2: pytest.approx(9.0)}
     assert report.planned_mbit == {1: 12.0, 2: 8.0}
     assert "9.0 of 8.0 Mbit" in w.live(2)
+    assert w.live(1).split() == ["data", "-", "of", "12.0", "Mbit"]  # no RX_MBIT heard: not "0.0 collected"
     rows = report.sensors_json()
     assert rows[1] == {"id": 7, "required_mbit": 4.0, "collected_mbit": 2.5, "complete": False, "complete_s": None,
                        "lat": 1.1, "lon": 2.1}
