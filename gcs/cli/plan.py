@@ -50,7 +50,7 @@ def planning_options(fn):
         click.option("--time-budget", type=NumberRange(min=0, min_open=True), metavar="SECONDS",
                      help="Wall-clock budget for planners that can use more time. Default: the planner's own effort."),
         click.option("--template", default="ardupilot-copter", show_default=True, metavar="NAME|PATH",
-                     help=f"Mission template: {', '.join(TEMPLATE_NAMES)}, or a JSON file."),
+                     help=f"Mission template: {', '.join(TEMPLATE_NAMES)}, or a JSON or TOML file."),
     )):
         fn = option(fn)
     return fn

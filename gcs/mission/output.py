@@ -14,6 +14,7 @@ import json
 import logging
 import os
 import shutil
+import tempfile
 from pathlib import Path
 
 from gcs import atomic
@@ -50,6 +51,10 @@ def check_out_dir(out_dir) -> None:
         raise GcsInputError(f"cannot create it: {probe} is not a folder", file=str(out), field="--out")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise GcsInputError(f"cannot write in {probe} (permission denied)", file=str(out), field="--out")
+    try:  # access() says yes to root everywhere and knows nothing of /proc or an exhausted quota: try it
+        os.rmdir(tempfile.mkdtemp(prefix=".gcs-probe-", dir=probe))
+    except OSError as exc:
+        raise GcsInputError(f"cannot write in {probe} ({exc.strerror or exc})", file=str(out), field="--out") from None
 
 
 def render_files(planned, *, plot: bool = False, map: bool = False) -> dict[str, bytes]:
@@ -95,18 +100,31 @@ def write_outputs(planned, out_dir, *, plot: bool = False, map: bool = False) ->
     planned.document["files"] = [{"name": n, "sha256": sha256_hex(b)} for n, b in sorted(files.items())]
     files["plan.json"] = dumps(planned.document).encode("utf-8")
 
-    new = atomic.new_folder(out)
+    try:
+        new = atomic.new_folder(out)
+    except OSError as exc:
+        raise _unwritable(out, exc) from None
     try:
         for name, data in files.items():
             with open(new / name, "wb") as fh:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(new, ignore_errors=True)
+        if isinstance(exc, OSError):  # a full disk, a folder that vanished: one line, nothing half-written
+            raise _unwritable(out, exc) from None
         raise
-    atomic.replace_folder(new, out)
+    try:
+        atomic.replace_folder(new, out)  # puts the earlier folder back if it fails
+    except OSError as exc:
+        raise _unwritable(out, exc) from None
     return [out / name for name in files]
+
+
+def _unwritable(out: Path, exc: OSError) -> GcsInputError:
+    return GcsInputError(f"cannot write the mission folder ({exc.strerror or exc}); nothing was written",
+                         file=str(out), field="--out")
 
 
 def verify_folder(plan_dir) -> None:

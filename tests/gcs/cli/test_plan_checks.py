@@ -129,6 +129,44 @@ def test_an_unwritable_out_is_refused_before_planning(field, tmp_path):
     assert result.exit_code == 2 and "permission denied" in result.output
 
 
+def test_a_folder_access_calls_writable_but_is_not_is_refused_before_planning(field, tmp_path, monkeypatch):
+    """access() says yes to root everywhere (and on /proc): the probe really creates a folder. It used to plan
+    and then end in a FileNotFoundError traceback, exit 1."""
+    import errno
+    import tempfile
+
+    real = tempfile.mkdtemp
+
+    def read_only(*args, **kwargs):
+        if str(kwargs.get("prefix", "")).startswith(".gcs-probe-"):
+            raise OSError(errno.EROFS, "Read-only file system")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(tempfile, "mkdtemp", read_only)
+    monkeypatch.setattr(planner.algorithms, "solve", lambda *a, **k: pytest.fail("planned although --out is unusable"))
+    result = run(["plan", field, "--home", "47,8", "--out", tmp_path / "m"])
+    assert result.exit_code == 2 and result.output.count("\n") == 1, result.output
+    assert "--out: cannot write in" in result.output and "Read-only file system" in result.output
+
+
+def test_a_write_that_fails_half_way_is_one_line_and_leaves_the_old_folder(field, tmp_path, monkeypatch):
+    out = tmp_path / "m"
+    assert run(["plan", field, "-k", 2, "--home", "47,8", "--out", out]).exit_code == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    import errno
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    result = run(["plan", field, "-k", 3, "--home", "47,8", "--out", out])
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().splitlines()[-1].startswith("gcs: error: ") and "No space left" in result.output
+    assert "Traceback" not in result.output
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".m.")] == []
+
+
 def test_an_invalid_out_is_refused_before_planning(field, tmp_path, monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("planned although --out is unusable")
