@@ -88,7 +88,8 @@ def number(value, *, file, line, field, strict: bool = False, decimal_comma: boo
 
 def check_lat_lon(lat: float, lon: float, *, file, line, lat_field, lon_field) -> None:
     if not -90.0 <= lat <= 90.0:
-        raise GcsInputError(f"latitude {lat} is outside [-90, 90]", file=file, line=line, field=lat_field)
+        swapped = " (lat and lon swapped?)" if -90.0 <= lon <= 90.0 else ""
+        raise GcsInputError(f"latitude {lat} is outside [-90, 90]{swapped}", file=file, line=line, field=lat_field)
     if not -180.0 <= lon <= 180.0:
         raise GcsInputError(f"longitude {lon} is outside [-180, 180]", file=file, line=line, field=lon_field)
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 from pathlib import Path
 
 from gcs.errors import GcsInputError
@@ -50,12 +51,34 @@ def read_sensors(path) -> SensorSet:
         raw = path.read_bytes()
     except OSError as exc:
         raise GcsInputError(f"cannot read: {exc.strerror or exc}", file=name) from None
+    _refuse_other_formats(path, raw, name)
     text = _decode(raw, name)
     if not text.strip():
         raise GcsInputError("file is empty", file=name, line=1)
     if path.suffix.lower() in (".geojson", ".json") or text.lstrip().startswith("{"):
         return _read_geojson(name, text)
     return _read_csv(name, text)
+
+
+#: Files users export that are not CSV or GeoJSON: (suffixes, leading bytes, what to do instead).
+_OTHER_FORMATS = (
+    ((".kml", ".kmz", ".gpx"), (b"<",), "a KML/GPX (XML) file: gcs reads CSV or GeoJSON; export GeoJSON "
+     "(QGIS: Export > Save Features As > GeoJSON; Google Earth: save as KML, then convert with ogr2ogr)"),
+    ((".xlsx", ".xls", ".ods"), (b"PK\x03\x04", b"\xd0\xcf\x11\xe0"), "a spreadsheet workbook, not CSV: "
+     "save it as CSV UTF-8 (Excel: File > Save As > CSV UTF-8)"),
+    ((".shp", ".dbf", ".gpkg"), (), "a shapefile/GeoPackage: export the layer as GeoJSON or CSV"),
+)
+
+
+def _refuse_other_formats(path: Path, raw: bytes, name: str) -> None:
+    """One line that says what the file is and what to export instead, rather than a CSV parser's complaint
+    about its first bytes (a .kmz is a zip, so its name decides before its bytes)."""
+    suffix = path.suffix.lower()
+    head = raw.lstrip()[:8]
+    for suffixes, magics, why in _OTHER_FORMATS:
+        if suffix in suffixes or (suffix not in (".csv", ".txt", ".json", ".geojson") and
+                                  any(head.startswith(m) for m in magics)):
+            raise GcsInputError(why, file=name)
 
 
 def _decode(raw: bytes, name: str) -> str:
@@ -103,8 +126,15 @@ def _delimiter(text: str) -> str:
     return ","
 
 
+_EXCEL_SEP = re.compile(r'\s*"?sep=(.)"?\s*')
+
+
 def _read_csv(file: str, text: str) -> SensorSet:
-    delimiter = _delimiter(text)
+    first, newline, rest = text.partition("\n")
+    hint = _EXCEL_SEP.fullmatch(first.rstrip("\r"))
+    if hint:  # Excel's "sep=;" line names the separator; blanked, so line numbers stay the file's
+        text = newline + rest
+    delimiter = hint.group(1) if hint else _delimiter(text)
     rows = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, strict=True)
     header = None
     records = []  # (line number, cells)

@@ -307,3 +307,35 @@ def test_other_columns_starting_with_data_are_ignored(tmp_path, column):
     s = read_sensors(_csv(tmp_path, f"id,lat,lon,{column},data_mbit\n1,41.9,-93.6,x,4\n"))
     np.testing.assert_allclose(s.data_bits, [4e6])
     assert math.isnan(read_sensors(_csv(tmp_path, f"id,lat,lon,{column}\n1,41.9,-93.6,x\n")).data_bits[0])
+
+
+@pytest.mark.parametrize("name,data,words", [
+    ("sensors.kml", b'<?xml version="1.0"?><kml xmlns="http://www.opengis.net/kml/2.2"></kml>', "KML"),
+    ("sensors.kmz", b"PK\x03\x04rest of a zip", "KML"),
+    ("sensors.xlsx", b"PK\x03\x04rest of a zip", "CSV UTF-8"),
+    ("sensors", b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1 an old .xls", "CSV UTF-8"),
+    ("sensors.shp", b"\x00\x00'\n", "GeoJSON"),
+])
+def test_other_formats_users_export_are_named_with_what_to_do(tmp_path, name, data, words):
+    p = tmp_path / name
+    p.write_bytes(data)
+    err = _refused(p)
+    assert words in err.message and err.line is None and "\n" not in str(err)
+
+
+def test_excel_sep_line_names_the_separator_and_keeps_line_numbers(tmp_path):
+    s = read_sensors(_csv(tmp_path, "sep=;\r\nid;lat;lon;data_mbit\r\n1;41,9;-93,6;5\r\n"))
+    np.testing.assert_allclose(s.coords, [[41.9, -93.6]])
+    assert s.locations == (3,)
+    err = _refused(_csv(tmp_path, '"sep=,"\nid,lat,lon\n1,41.9,-93.6\n2,95,-93.6\n'))
+    assert (err.line, err.field) == (4, "lat")
+
+
+def test_swapped_lat_lon_is_suggested():
+    from gcs.field.sensor_values import check_lat_lon
+
+    with pytest.raises(GcsInputError, match=r"swapped"):
+        check_lat_lon(-93.6, 41.9, file="f", line=2, lat_field="lat", lon_field="lon")
+    with pytest.raises(GcsInputError) as exc:
+        check_lat_lon(95.0, 120.0, file="f", line=2, lat_field="lat", lon_field="lon")
+    assert "swapped" not in exc.value.message
