@@ -139,6 +139,9 @@ def verify_folder(plan_dir) -> None:
     except (OSError, ValueError) as exc:
         raise FolderMismatch(f"{meta}: cannot read it ({exc})") from None
     files = doc.get("files") if isinstance(doc, dict) else None
+    if files == [] and str(doc.get("frame", "")).startswith("local"):
+        raise FolderMismatch(f"{meta}: an x/y plan (local metres, no geodetic frame) has no mission files: nothing "
+                             "to upload or fly; plan lat/lon sensors for vehicles")
     if not isinstance(files, list) or not files:
         raise FolderMismatch(f"{meta}: no 'files' list with checksums; plan the mission again with `gcs plan`")
     for entry in files:

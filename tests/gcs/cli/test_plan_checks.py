@@ -205,3 +205,17 @@ def test_upload_refuses_a_folder_whose_files_do_not_match_plan_json(field, tmp_p
     (out / "uav-1.waypoints").unlink()  # a file plan.json lists
     result = run(["upload", out, "--all", "--connection", "udpin://127.0.0.1:1"])
     assert result.exit_code == 2 and "missing" in result.output
+
+
+def test_upload_of_an_x_y_plan_says_it_has_no_missions(tmp_path):
+    """An x/y plan writes plan.json alone (no geodetic frame): upload and fly said 'no files list with checksums;
+    plan the mission again', which planning again cannot cure."""
+    field = tmp_path / "sim.csv"
+    field.write_text("id,x,y,hover_s\n1,0,300,5\n2,300,0,5\n")
+    out = tmp_path / "xy"
+    assert run(["plan", field, "-k", 1, "--home", "0,0", "--visit-all", "--out", out]).exit_code == 0
+    for args in (["upload", out, "--all"], ["fly", out]):
+        result = run(args)
+        assert result.exit_code == 2, result.output
+        assert "x/y plan" in result.output and "nothing to upload or fly" in result.output, result.output
+
