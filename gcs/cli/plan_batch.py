@@ -57,7 +57,8 @@ def plan_batch(dir_or_glob, uavs, out_dir, data_mbit, algorithm, seed, time_budg
             else:
                 click.echo(f"{r.file:<{width}} error: {r.error}")
     failed = [r for r in rows if not r.ok]
-    click.echo(f"gcs: wrote {len(rows) - len(failed)} mission folders and {summary}", err=True)
+    written = len(rows) - len(failed)
+    click.echo(f"gcs: wrote {written} mission folder{'' if written == 1 else 's'} and {summary}", err=True)
     if failed:
         exit_with(f"{len(failed)} of {len(rows)} files not planned (first: {failed[0].error}); see {summary}",
                   EXIT_INPUT)

@@ -18,7 +18,7 @@ import numpy as np
 from gcs.errors import GcsInputError
 
 __all__ = ["SensorSet", "LAT_NAMES", "LON_NAMES", "DATA_MBIT", "DATA_BITS", "BITS_PER_MBIT", "number",
-           "check_lat_lon", "non_negative", "check_data_columns", "build"]
+           "check_lat_lon", "non_negative", "check_data_columns", "looks_numeric", "build"]
 
 LAT_NAMES = ("lat", "latitude")
 LON_NAMES = ("lon", "longitude", "lng", "long")
@@ -100,16 +100,26 @@ def non_negative(value: float, what: str, *, file, line, field) -> float:
     return value
 
 
-def check_data_columns(names, *, file, line) -> None:
+def looks_numeric(value, decimal_comma: bool = False) -> bool:
+    """Whether a cell or property value is a number as the readers read numbers (``number``)."""
+    try:
+        number(value, file=None, line=None, field=None, decimal_comma=decimal_comma)
+    except GcsInputError:
+        return False
+    return True
+
+
+def check_data_columns(names, *, file, line, holds_numbers=None) -> None:
     """Refuse ``data_mbit`` together with ``data_bits``, and a data column in a unit gcs does not read when
-    neither is given. ``names``: the lower-cased column (property) names as the user spelt them."""
+    neither is given. ``names``: the lower-cased column (property) names as the user spelt them;
+    ``holds_numbers(name)``: whether that column holds numbers (a ``data`` column of notes is not data)."""
     names = list(names)
     if DATA_MBIT in names and DATA_BITS in names:
         raise GcsInputError("give data_mbit or data_bits, not both", file=file, line=line, field=DATA_BITS)
     if DATA_MBIT in names or DATA_BITS in names:
         return
     for name in names:
-        if _DATA_LIKE.fullmatch(name):
+        if _DATA_LIKE.fullmatch(name) and (holds_numbers is None or holds_numbers(name)):
             raise GcsInputError(
                 "not a data column gcs reads: name it data_mbit (megabits) or data_bits (bits), converting "
                 "the values if needed; without either, every sensor gets --data-mbit",

@@ -18,7 +18,7 @@ import math
 from gcs.errors import GcsInputError
 from gcs.field.geojson_crs import check_crs
 from gcs.field.sensor_values import (DATA_BITS, DATA_MBIT, BITS_PER_MBIT, SensorSet, build, check_data_columns,
-                                     check_lat_lon, non_negative, number)
+                                     check_lat_lon, looks_numeric, non_negative, number)
 
 __all__ = ["read_geojson"]
 
@@ -56,7 +56,7 @@ def _properties(file: str, loc: str, feat: dict) -> dict:
             raise GcsInputError(f"two properties named {low!r} (names are case-insensitive)", file=file, line=loc,
                                 field=str(key))
         out[low] = value
-    check_data_columns(out, file=file, line=loc)
+    check_data_columns(out, file=file, line=loc, holds_numbers=lambda name: looks_numeric(out[name]))
     return out
 
 

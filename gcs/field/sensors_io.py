@@ -34,7 +34,7 @@ from pathlib import Path
 from gcs.errors import GcsInputError
 from gcs.field.sensor_values import (DATA_BITS as _DATA_BITS, DATA_MBIT as _DATA_MBIT, LAT_NAMES, LON_NAMES,
                                      BITS_PER_MBIT as _BITS_PER_MBIT, SensorSet, build as _build,
-                                     check_data_columns, check_lat_lon as _check_lat_lon,
+                                     check_data_columns, check_lat_lon as _check_lat_lon, looks_numeric,
                                      non_negative as _non_negative, number as _number)
 from gcs.field.sensors_geojson import read_geojson as _read_geojson
 
@@ -187,7 +187,11 @@ def _read_csv(file: str, text: str) -> SensorSet:
             f"missing column: need lat and lon (or x and y); header has {', '.join(header)}",
             file=file, line=1, field="lat",
         )
-    check_data_columns(header, file=file, line=1)
+    def holds_numbers(name: str) -> bool:
+        i = header.index(name)
+        return any(looks_numeric(cells[i], delimiter != ",") for _, cells in records if i < len(cells))
+
+    check_data_columns(header, file=file, line=1, holds_numbers=holds_numbers)
     i_mbit = header.index(_DATA_MBIT) if _DATA_MBIT in header else None
     i_bits = header.index(_DATA_BITS) if _DATA_BITS in header else None
     i_id = header.index("id") if "id" in header else None

@@ -339,3 +339,15 @@ def test_swapped_lat_lon_is_suggested():
     with pytest.raises(GcsInputError) as exc:
         check_lat_lon(95.0, 120.0, file="f", line=2, lat_field="lat", lon_field="lon")
     assert "swapped" not in exc.value.message
+
+
+def test_a_data_column_of_notes_is_not_taken_for_data(tmp_path):
+    """Only a data-named column that holds numbers is refused: 'data' with text in it is some other column."""
+    s = read_sensors(_csv(tmp_path, "id,lat,lon,data\n1,41.9,-93.6,logger A\n2,41.8,-93.6,\n"))
+    assert np.isnan(s.data_bits).all()
+    s = read_sensors(_geojson(tmp_path, {"type": "FeatureCollection",
+                                         "features": [_feature(1, 2, data="installed 2024")]}))
+    assert np.isnan(s.data_bits).all()
+    err = _refused(_geojson(tmp_path, {"type": "FeatureCollection", "features": [_feature(1, 2, data="12.5")]}))
+    assert err.field == "data"
+
