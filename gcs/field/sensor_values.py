@@ -78,7 +78,9 @@ def number(value, *, file, line, field, strict: bool = False, decimal_comma: boo
         try:
             out = float(plain)
         except ValueError:
-            raise GcsInputError(f"not a number: {s!r}", file=file, line=line, field=field) from None
+            comma = (" (a decimal comma: write a point, or separate the columns with ';')"
+                     if not decimal_comma and _DECIMAL.fullmatch(s.replace(",", ".", 1)) else "")
+            raise GcsInputError(f"not a number: {s!r}{comma}", file=file, line=line, field=field) from None
         if math.isfinite(out) and not _DECIMAL.fullmatch(plain):
             raise GcsInputError(f"not a number: {s!r}", file=file, line=line, field=field)
     if not math.isfinite(out):

@@ -195,7 +195,7 @@ def test_csv_separated_by_semicolons_or_tabs_with_decimal_commas(tmp_path, sep):
 
 def test_comma_separated_file_keeps_refusing_a_decimal_comma(tmp_path):
     err = _refused(_csv(tmp_path, 'lat,lon\n"-45,5",-70.2\n'))
-    assert (err.line, err.field) == (2, "lat") and "not a number" in err.message
+    assert (err.line, err.field) == (2, "lat") and "not a number" in err.message and "decimal comma" in err.message
 
 
 @pytest.mark.parametrize("cell", ["1_0", "\u0661", "\uff11", "1.2.3", "0x10"])
