@@ -50,6 +50,10 @@ def residual_sensors(fly_json) -> tuple[str, tuple[float, float] | None, list[di
         raise GcsInputError(f"not JSON: {exc}", file=path, field="--revisit") from None
     sensors = doc.get("sensors") if isinstance(doc, dict) else None
     if not isinstance(sensors, list):
+        if isinstance(doc, dict) and isinstance(doc.get("uavs"), list):  # a flight report without data accounting
+            raise GcsInputError("no 'sensors' list: that flight measured no data (no vehicle sent payload reports; "
+                                "gcs sitl --plan DIR simulates a payload radio), so nothing tells which sensors "
+                                "are short", file=path, field="--revisit")
         raise GcsInputError("no 'sensors' list: give the output of gcs fly --json for a plan with a collection",
                             file=path, field="--revisit")
     short = []

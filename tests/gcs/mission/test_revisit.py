@@ -37,6 +37,7 @@ def test_revisit_plans_the_short_sensors_for_what_they_still_hold(tmp_path):
 @pytest.mark.parametrize("content,why", [
     ("{}", "no 'sensors' list"),
     ("not json", "not JSON"),
+    ('{"ok": true, "uavs": [{"id": 1, "measured_s": 100.0}]}', "that flight measured no data"),  # no payload
 ])
 def test_a_bad_fly_json_is_one_line(tmp_path, content, why):
     path = tmp_path / "fly.json"
