@@ -21,8 +21,18 @@ PX4 v1.14 multicopter (mc_pos_control_params.c, navigator_params.c, rtl_params.c
   at MPC_XY_CRUISE. A take-off climbs at MPC_TKO_SPEED 1.5 m/s while lower than MPC_LAND_ALT1 10 m above
   home, then at MPC_Z_V_AUTO_UP (FlightTaskAuto limits a takeoff waypoint's climb so near the ground).
 
-Not modelled, on purpose and the same for both: jerk limits and S-curve rounding of corners (a pass-through
-waypoint is passed at cruise speed along straight legs), vertical acceleration, wind, yaw.
+Corners (``sitl.corners``): a waypoint passed without stopping is passed no faster than the firmware's corner
+speed for the turn there, braked for at the acceleration above.
+  ArduCopter: WPNAV_RADIUS 200 cm (the S-curve blend of two legs starts once the middle of the blend lies
+  within it), WPNAV_ACCEL_C 0 cm/s^2 (corner acceleration; 0 = 2 x WPNAV_ACCEL, the default since Copter 4.5,
+  AC_WPNav::get_corner_acceleration), WPNAV_JERK 1 m/s^3 (reported, not modelled).
+  PX4: NAV_ACC_RAD 10 m and MPC_XY_TRAJ_P 0.5 (the waypoint speed sqrt(MPC_XY_TRAJ_P MPC_ACC_HOR NAV_ACC_RAD
+  tan(alpha / 2)), TrajectoryConstraints::computeStartXYSpeedFromWaypoints), MPC_JERK_AUTO 4 m/s^3 (reported,
+  not modelled).
+
+Not modelled, on purpose and the same for both: jerk limits (every ramp is a constant acceleration; the real
+ones are longer by about accel / jerk), the arcs that cut corners (the legs stay straight, only the speed at the
+waypoint follows the firmware), vertical acceleration, wind, yaw.
 """
 
 from __future__ import annotations
@@ -50,6 +60,9 @@ class Kinematics:
     rtl_loiter_s: float  # hover over home before the RTL descent
     takeoff_mps: float | None = None  # a take-off's climb speed below takeoff_slow_alt_m (None: climb_mps)
     takeoff_slow_alt_m: float = 0.0
+    corner: str = "none"  # corner rule at pass-through waypoints (sitl.corners): "ardupilot", "px4" or "none"
+    traj_p: float = 0.0  # PX4 MPC_XY_TRAJ_P: the corner's share of accel_mps2
+    corner_accel_mps2: float = 0.0  # ArduCopter WPNAV_ACCEL_C in m/s^2 (0: twice accel_mps2)
     params: tuple[tuple[str, float], ...] = ()  # (name, value in the firmware's own unit) for PARAM_VALUE
 
     def land_speed_mps(self, alt_m: float) -> float:
@@ -71,19 +84,20 @@ class Kinematics:
 ARDUCOPTER = Kinematics(
     cruise_mps=10.0, accel_mps2=2.5, climb_mps=2.5, descent_mps=1.5, land_mps=0.5, land_slow_alt_m=10.0,
     land_blend_alt_m=10.0, acceptance_m=2.0, hold_from_radius=False, rtl_alt_m=15.0, rtl_climb_first=False,
-    rtl_loiter_s=5.0,
+    rtl_loiter_s=5.0, corner="ardupilot", corner_accel_mps2=0.0,
     params=(("WPNAV_SPEED", 1000.0), ("WPNAV_ACCEL", 250.0), ("WPNAV_SPEED_UP", 250.0),
-            ("WPNAV_SPEED_DN", 150.0), ("WPNAV_RADIUS", 200.0), ("LAND_SPEED", 50.0), ("LAND_ALT_LOW", 1000.0),
-            ("RTL_ALT", 1500.0), ("RTL_SPEED", 0.0), ("RTL_LOIT_TIME", 5000.0)),
+            ("WPNAV_SPEED_DN", 150.0), ("WPNAV_RADIUS", 200.0), ("WPNAV_ACCEL_C", 0.0), ("WPNAV_JERK", 1.0),
+            ("LAND_SPEED", 50.0), ("LAND_ALT_LOW", 1000.0), ("RTL_ALT", 1500.0), ("RTL_SPEED", 0.0),
+            ("RTL_LOIT_TIME", 5000.0)),
 )
 
 PX4 = Kinematics(
     cruise_mps=5.0, accel_mps2=3.0, climb_mps=3.0, descent_mps=1.5, land_mps=0.7, land_slow_alt_m=5.0,
     land_blend_alt_m=10.0, acceptance_m=10.0, hold_from_radius=True, rtl_alt_m=60.0, rtl_climb_first=True,
-    rtl_loiter_s=0.0, takeoff_mps=1.5, takeoff_slow_alt_m=10.0,
+    rtl_loiter_s=0.0, takeoff_mps=1.5, takeoff_slow_alt_m=10.0, corner="px4", traj_p=0.5,
     params=(("MPC_XY_CRUISE", 5.0), ("MPC_TKO_SPEED", 1.5), ("MPC_ACC_HOR", 3.0), ("MPC_Z_V_AUTO_UP", 3.0), ("MPC_Z_V_AUTO_DN", 1.5),
             ("MPC_LAND_SPEED", 0.7), ("MPC_LAND_ALT1", 10.0), ("MPC_LAND_ALT2", 5.0), ("NAV_ACC_RAD", 10.0),
-            ("RTL_RETURN_ALT", 60.0), ("RTL_LAND_DELAY", 0.0)),
+            ("MPC_XY_TRAJ_P", 0.5), ("MPC_JERK_AUTO", 4.0), ("RTL_RETURN_ALT", 60.0), ("RTL_LAND_DELAY", 0.0)),
 )
 
 KINEMATICS = {"ardupilot": ARDUCOPTER, "px4": PX4}

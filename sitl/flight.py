@@ -6,7 +6,7 @@ at the firmware's vertical speeds, landings follow its landing profile (``sitl.f
 WGS84 geodesic (pyproj.Geod). ``advance(dt_s)`` integrates piece by piece with each piece ending at the next
 switch, so event times do not depend on the step the caller uses.
 
-Mission items are flown as ``sitl.mission_steps`` says (MISSION_ITEM_INT semantics).
+Items are flown as ``sitl.mission_steps`` says (MISSION_ITEM_INT), corners as ``sitl.corners`` says.
 
 Mission time (plan.json's completion time): ``mission_start_s`` is the simulated time the mission was started
 (on the ground: the start command; waiting, climb and accelerations count); ``mission_home_s`` is the time the
@@ -23,6 +23,7 @@ from typing import Callable, Sequence
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from pyproj import Geod
 
+from sitl.corners import pass_speed_mps
 from sitl.firmware import ARDUCOPTER, Kinematics
 from sitl.mission_store import MissionItem
 from sitl.mission_steps import item_steps, rtl_steps
@@ -70,7 +71,7 @@ class _Leg:
     stop: bool
     cruise_mps: float | None = None  # None: the current cruise speed
     radius_m: float = 0.0  # PX4: the item counts as reached this far before the point
-    end_mps: float = math.inf  # not a stop: the fastest it may pass the end (the next stop lies close beyond)
+    end_mps: float = math.inf  # not a stop: the fastest it may pass the end (its corner, the next stop)
     done_m: float = 0.0
     arrived: bool = False
     reached_s: float | None = None
@@ -353,16 +354,17 @@ class Flight:
             self._emit("reached", seq=step[1])
         return True
 
-    def _start_leg(self, lat, lon, alt, stop, cruise=None, radius=0.0, brake_m=None) -> None:
+    def _start_leg(self, lat, lon, alt, stop, cruise=None, radius=0.0, ahead=None) -> None:
         lat = self.lat_deg if lat is None else lat
         lon = self.lon_deg if lon is None else lon
+        end = math.inf if stop or ahead is None else pass_speed_mps(  # its corner, those after, the next stop
+            (self.lat_deg, self.lon_deg), ((lat, lon, False),) + tuple(ahead), cruise or self.speed_mps, self.kin)
         if alt is not None and abs(alt - self.alt_m) > 1e-9:
             self._alt_target = alt
         az, _, length = _GEOD.inv(self.lon_deg, self.lat_deg, lon, lat)
         if length > 1e-6:
             self.azimuth_deg = az
         marks = (length - radius,) if 0 < radius < length else ()
-        end = math.inf if stop or brake_m is None else math.sqrt(2.0 * self.kin.accel_mps2 * brake_m)
         self._leg = _Leg(self.lat_deg, self.lon_deg, az, length, stop, cruise, radius, end_mps=end, marks=marks,
                          reached_s=self.time_s if length <= radius else None)
         self._early_s = 0.0

@@ -1,9 +1,10 @@
 """What a mission item makes the simulated vehicle do, as a list of steps for ``sitl.flight.Flight``.
 
-Steps (tuples): ("climb", alt) vertical move at rest; ("leg", lat, lon, alt, stop[, cruise, radius, brake_m]) a
+Steps (tuples): ("climb", alt) vertical move at rest; ("leg", lat, lon, alt, stop[, cruise, radius, ahead]) a
 straight leg (``stop``: stand still at its end; ``cruise``: speed instead of the current one; ``radius``:
-the item counts as reached that far before the point; ``brake_m``: not a stop, but the next stop lies this far
-beyond its end); ("brake",) stop where it is; ("hover", s) hold time
+the item counts as reached that far before the point; ``ahead``: not a stop, the (lat, lon, stop) of the points
+flown after it up to the next stop, whose corners and stop limit the speed at its end, ``sitl.corners``);
+("brake",) stop where it is; ("hover", s) hold time
 counted from the moment the item was reached; ("wait", s) wait that long; ("hold",) hover until told
 otherwise; ("land",) the landing descent; ("reached", seq) MISSION_ITEM_REACHED.
 
@@ -14,8 +15,8 @@ Mission items flown (MISSION_ITEM_INT semantics, altitudes relative to home unle
 - NAV_WAYPOINT (16) with hold param1 > 0 and NAV_LOITER_TIME (19): leg to x/y/z ending in a stop, then hover
   param1 s counted from the moment the item is reached (ArduCopter: standing at the point; PX4: inside
   NAV_ACC_RAD). NAV_WAYPOINT without hold: passed at speed when the next navigation item is a waypoint or
-  LOITER_TIME, else a stop; passed no faster than lets the vehicle stop at the next stop beyond it at its
-  acceleration (``brake_m``: the distance there along the waypoints in between). NAV_LOITER_UNLIM (17): leg, stop, hover until told otherwise. Lat/lon 0 = here.
+  LOITER_TIME, else a stop; passed no faster than the firmware's corner speed for its turn and than lets the
+  vehicle brake at its acceleration for every corner and the stop beyond it (``ahead``, ``sitl.corners``). NAV_LOITER_UNLIM (17): leg, stop, hover until told otherwise. Lat/lon 0 = here.
 - NAV_DELAY (93): wait param1 s where the vehicle is (on the ground it stays there, armed: a delayed
   take-off); param1 -1 waits for the UTC time of day param2:param3:param4 (h, min, s) on the vehicle clock.
 - DO_CHANGE_SPEED (178): param2 m/s becomes the cruise speed (values <= 0 keep it).
@@ -28,13 +29,10 @@ Mission items flown (MISSION_ITEM_INT semantics, altitudes relative to home unle
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
-from pyproj import Geod
 
 from sitl.mission_store import MissionItem
 
-__all__ = ["item_steps", "rtl_steps", "stops_at", "brake_m"]
-
-_GEOD = Geod(ellps="WGS84")
+__all__ = ["item_steps", "rtl_steps", "stops_at", "path_ahead"]
 
 _ABSOLUTE_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 _NAV_LAST = 95  # MAV_CMD below this are navigation commands
@@ -62,20 +60,20 @@ def stops_at(items, index: int) -> bool:
     return True
 
 
-def brake_m(items, index: int) -> float:
-    """For a waypoint passed at speed (``stops_at`` False): the distance (m) from it to the next point the vehicle
-    stops at, along the waypoints in between. The vehicle must be able to stop there, so it passes this one no
-    faster than sqrt(2 a brake_m): a real vehicle cannot brake harder than its acceleration limit after it."""
-    total, here = 0.0, items[index]
+def path_ahead(items, index: int) -> tuple[tuple[float, float, bool], ...]:
+    """For a waypoint passed at speed (``stops_at`` False): (lat, lon, stop) of the navigation points flown after
+    it, up to and including the next one the vehicle stops at. A real vehicle cannot brake harder than its
+    acceleration after it, nor pass those corners faster than its corner rule, so they limit its speed here."""
+    out = []
     for k in range(index + 1, len(items)):
         item = items[k]
         if item.command >= _NAV_LAST:
             continue  # DO_ commands take no room
-        total += _GEOD.inv(here.lon_deg, here.lat_deg, item.lon_deg, item.lat_deg)[2]
-        if item.command != mavlink.MAV_CMD_NAV_WAYPOINT or item.param1 > 0 or stops_at(items, k):
-            return total
-        here = item
-    return total
+        stop = item.command != mavlink.MAV_CMD_NAV_WAYPOINT or item.param1 > 0 or stops_at(items, k)
+        out.append((item.lat_deg, item.lon_deg, stop))
+        if stop:
+            break
+    return tuple(out)
 
 
 def _alt_m(item: MissionItem, config) -> float:
@@ -117,6 +115,6 @@ def item_steps(items, index: int, landed: bool, alt_m: float, now_s: float, conf
             steps += [("leg", *pos, None, True), ("reached", item.seq), ("land",)]
     elif cmd < _NAV_LAST:
         stop = stops_at(items, index)
-        steps += [("leg", *pos, _alt_m(item, config), stop, None, 0.0, None if stop else brake_m(items, index)),
+        steps += [("leg", *pos, _alt_m(item, config), stop, None, 0.0, None if stop else path_ahead(items, index)),
                   ("reached", item.seq)]
     return steps

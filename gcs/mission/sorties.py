@@ -175,6 +175,7 @@ def _carried(collections, m):
 def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s, home=None):
     from gcs.mission.sortie_airspace import HomeLegs
     from planner.model.energy import braking_from, chain_legs, climb_and_landing, power_w
+    from planner.model.corners import corner_caps
     from planner.model.kinematics import knot_speeds
     from planner.routing.sorties import SortieCosts
 
@@ -186,10 +187,13 @@ def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s, home=
     # was split into sorties it does not need (px4-multicopter, 120 light sensors: 6 sorties, T 1318 s -> 3, 865 s)
     stop = hover > 0
     dist = np.hypot(*np.diff(xy, axis=0).T)
-    leg_t, leg_e = chain_legs(e, limits, dist, stop)
+    # the corners of the whole route: a sortie's first and last stop turn towards the pad instead, and those
+    # knots are priced from and to rest by the pad legs (the braking below), which covers any corner there
+    cap = corner_caps(xy, limits)
+    leg_t, leg_e = chain_legs(e, limits, dist, stop, cap)
     # a sortie that ends at a pass-through waypoint brakes to rest there first (kinematics.route_spec): the leg
     # prices assumed speed, so the way home is charged the whole braking ramp on top (more than it costs)
-    brake_t, brake_e = braking_from(e, limits, knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2))
+    brake_t, brake_e = braking_from(e, limits, knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2, cap))
     home_end_t, home_end_e = home_t + brake_t, home_e + brake_e
     up, down, vert = climb_and_landing(e, limits, altitude)
     carried = _carried(collections, len(stops))

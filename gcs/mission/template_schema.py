@@ -49,11 +49,17 @@ def parse_template(data: object, source: str = "<template>") -> Template:
         raise fail("accel_mps2", f"must be a positive number of m/s^2 or null (instant), not {values['accel_mps2']}")
     if values["takeoff_mps"] is not None and not values["takeoff_mps"] > 0:  # type: ignore[operator]
         raise fail("takeoff_mps", f"must be a positive number of m/s or null (climb_mps), not {values['takeoff_mps']}")
-    for field in ("land_alt_m", "hold_radius_m", "takeoff_alt_m"):
+    for field in ("land_alt_m", "hold_radius_m", "takeoff_alt_m", "corner_radius_m"):
         if values[field] is None:
             values[field] = 0.0
         elif not values[field] >= 0:  # type: ignore[operator]
             raise fail(field, f"must be >= 0 m, not {values[field]}")
+    try:
+        from planner.model.corners import check_corner_fields
+
+        check_corner_fields(values["corner_rule"], values["corner_radius_m"], values["corner_accel_mps2"])
+    except ValueError as exc:
+        raise fail(str(exc).split(" ", 1)[0], str(exc).split(" ", 1)[1]) from None
     if values["max_hover_s"] is not None and not values["max_hover_s"] > 0:  # type: ignore[operator]
         raise fail("max_hover_s", f"must be positive or null, not {values['max_hover_s']}")
     autopilot = values["autopilot"]

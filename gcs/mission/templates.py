@@ -19,7 +19,9 @@ instant, the paper's model), ``climb_mps`` take-off climb, ``descent_mps`` desce
 speed below ``land_alt_m``, ``hold_radius_m`` the radius inside which a hold timer already runs (PX4's
 NAV_ACC_RAD; 0 = from standing at the point, ArduCopter), ``takeoff_mps`` the take-off's climb speed below
 ``takeoff_alt_m`` (PX4's MPC_TKO_SPEED below MPC_LAND_ALT1; null = ``climb_mps`` throughout, as ArduCopter's
-NAV_TAKEOFF at WPNAV_SPEED_UP). The shipped templates cite the firmware parameters their defaults come from.
+NAV_TAKEOFF at WPNAV_SPEED_UP), ``corner_rule`` / ``corner_radius_m`` / ``corner_accel_mps2`` how fast a
+pass-through waypoint may be passed for its turn (planner.model.corners; null: at cruise speed). The shipped
+templates cite the firmware parameters their defaults come from.
 
 A recipe gives the command and frame by their pymavlink names and params 1-4 (``null`` = NaN, meaning "firmware
 default"); the strings ``"speed_mps"`` and ``"hover_s"`` mark where the planned value goes. Positions (params
@@ -114,18 +116,25 @@ _TOP_FIELDS = {
     "hold_radius_m": float,
     "takeoff_mps": (float, type(None)),
     "takeoff_alt_m": float,
+    "corner_rule": (str, type(None)),
+    "corner_radius_m": float,
+    "corner_accel_mps2": (float, type(None)),
     "items": dict,
     "energy": dict,
 }
-_OPTIONAL = {"notes", "max_hover_s", "energy", "land_alt_m", "hold_radius_m", "takeoff_mps", "takeoff_alt_m"}
+_OPTIONAL = {"notes", "max_hover_s", "energy", "land_alt_m", "hold_radius_m", "takeoff_mps", "takeoff_alt_m",
+             "corner_rule", "corner_radius_m", "corner_accel_mps2"}
 
 #: The kinematics fields (planner.model.kinematics.Limits): horizontal acceleration (null = instant, the
 #: paper's model), take-off climb, descent and final landing speeds, and the height below which the landing
 #: speed applies (optional; default 0, the whole descent at descent_mps), and the radius inside which a hold
 #: timer already runs (optional; default 0, the timer starts when the vehicle stands at the point), and the
-#: take-off's own climb speed below ``takeoff_alt_m`` (optional; default null: the whole take-off at climb_mps).
+#: take-off's own climb speed below ``takeoff_alt_m`` (optional; default null: the whole take-off at climb_mps),
+#: and how pass-through corners slow the vehicle (optional; planner.model.corners: ``corner_rule``
+#: "tangent-circle" (PX4) or "scurve-blend" (ArduCopter) with its ``corner_radius_m`` and ``corner_accel_mps2``;
+#: default null: corners are passed at cruise speed, as before).
 KINEMATICS_FIELDS = ("accel_mps2", "climb_mps", "descent_mps", "land_mps", "land_alt_m", "hold_radius_m",
-                     "takeoff_mps", "takeoff_alt_m")
+                     "takeoff_mps", "takeoff_alt_m", "corner_rule", "corner_radius_m", "corner_accel_mps2")
 
 
 class TemplateError(ValueError):
@@ -191,6 +200,9 @@ class Template:
     source: str  # the file it was read from
     energy: object = None  # planner.model.energy.EnergyParams (gcs.mission.energy_block), None: not modelled
     delay: ItemRecipe | None = None  # always set by parse_template (the default recipe when the file has none)
+    corner_rule: str | None = None  # planner.model.corners (None: corners at cruise speed)
+    corner_radius_m: float = 0.0
+    corner_accel_mps2: float | None = None
 
     @property
     def frame(self) -> int:
@@ -207,7 +219,8 @@ class Template:
 
         return Limits(self.cruise_speed_mps if speed_mps is None else float(speed_mps), self.accel_mps2,
                       self.climb_mps, self.descent_mps, self.land_mps, self.land_alt_m, self.hold_radius_m,
-                      self.takeoff_mps, self.takeoff_alt_m)
+                      self.takeoff_mps, self.takeoff_alt_m, self.corner_rule, self.corner_radius_m,
+                      self.corner_accel_mps2)
 
 
 def templates_dir() -> Path:

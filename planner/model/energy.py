@@ -179,15 +179,16 @@ def rest_to_rest_legs(e: EnergyParams, limits, dist_m) -> tuple[np.ndarray, np.n
     return chain_legs(e, limits, d, np.ones(d.size + 1, bool))
 
 
-def chain_legs(e: EnergyParams, limits, dist_m, stop) -> tuple[np.ndarray, np.ndarray]:
+def chain_legs(e: EnergyParams, limits, dist_m, stop, cap_mps=None) -> tuple[np.ndarray, np.ndarray]:
     """(time s, energy Wh) of each level leg of a chain of straight legs flown as the kinematics fly it
     (planner.model.kinematics: at rest at the knots flagged in ``stop``, len(dist_m) + 1 of them, and past the
-    others at the fastest speed that still allows every later stop). A chain whose knots are all stops costs
-    exactly :func:`rest_to_rest_legs`; pass-through knots cost no braking and no acceleration."""
+    others at the fastest speed that still allows every later stop and corner; ``cap_mps``: each knot's corner
+    speed, planner.model.corners.corner_caps of the knots, None: no corners). A chain whose knots are all stops
+    costs exactly :func:`rest_to_rest_legs`; a pass-through knot costs only the braking to its corner speed."""
     from planner.model.kinematics import knot_speeds, leg_times
 
     d = np.asarray(dist_m, float)
-    u = knot_speeds(d, np.asarray(stop, bool), limits.speed_mps, limits.accel_mps2)
+    u = knot_speeds(d, np.asarray(stop, bool), limits.speed_mps, limits.accel_mps2, cap_mps)
     t_acc, t_mid, t_brk, peak = leg_times(d, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2)
     joules = power_w(e, peak) * t_mid
     if limits.accel_mps2 is not None:

@@ -10,10 +10,12 @@ says how, in one place that the flight plan (gcs.mission.flight_plan) and the pl
   NAV_TAKEOFF climbs at WPNAV_SPEED_UP throughout, ``takeoff_mps`` None);
 * every leg is a straight line flown with a trapezoidal speed profile: it accelerates at ``accel_mps2``
   (WPNAV_ACCEL, MPC_ACC_HOR) up to the cruise speed, cruises, and brakes at the same rate; it comes to rest at
-  every hover point (NAV_LOITER_TIME stops) and at the end, and passes pass-through waypoints at speed. When a
+  every hover point (NAV_LOITER_TIME stops) and at the end, and passes pass-through waypoints at speed, no
+  faster than the firmware's corner speed for the turn there (planner.model.corners: PX4's tangent circle at
+  NAV_ACC_RAD, ArduCopter's S-curve blend within WPNAV_RADIUS; the template's ``corner_rule``). When a
   leg is too short to reach the cruise speed the profile is a triangle; the speeds at pass-through points are
-  the fastest that still allow every later stop (a forward and a backward pass over the knots, the classic
-  time-optimal profile for a chain of straight segments);
+  the fastest that still allow every later stop and corner (a forward and a backward pass over the knots, the
+  classic time-optimal profile for a chain of straight segments);
 * a hover's timer starts when the item counts as reached: ArduCopter once it stands at the point
   (``hold_radius_m`` 0), PX4 on entering NAV_ACC_RAD (``hold_radius_m`` 10 m) while it still brakes, so it holds
   at the point for the item's time less that brake-in (:func:`hold_lead_s`; the flight plan lengthens PX4's
@@ -22,8 +24,11 @@ says how, in one place that the flight plan (gcs.mission.flight_plan) and the pl
   ``land_alt_m`` (LAND_ALT_LOW, MPC_LAND_ALT2) and from there at ``land_mps`` (LAND_SPEED, MPC_LAND_SPEED).
 
 Choices (documented in the README): vertical speed changes are instant (the vertical acceleration limits
-WPNAV_ACCEL_Z / MPC_ACC_UP_MAX cost well under a second per climb); direction changes at pass-through points
-are instant (no cornering arcs, no jerk limit); ``accel_mps2=None`` keeps the paper's instant acceleration.
+WPNAV_ACCEL_Z / MPC_ACC_UP_MAX cost well under a second per climb); a corner is a speed cap at its waypoint on
+straight legs (the arc that cuts it is not flown: a few metres longer, a little conservative); no jerk limit
+(MPC_JERK_AUTO 4 m/s^3, WPNAV_JERK 1 m/s^3: the real ramps are longer, ArduCopter's by about a / j = 2.5 s
+each, so every stop costs more than predicted); ``accel_mps2=None`` keeps the paper's instant acceleration
+(and then corners cost nothing either).
 
 Completion time (the one definition): from the common start t = 0 (every mission started) to the arrival back
 over the pad at mission altitude; waiting, the take-off climb and accelerations count, the final descent does
@@ -37,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.model.corners import check_corner_fields, corner_caps
 from planner.model.trajectory import Phase, Piece, Trajectory
 
 __all__ = ["Limits", "Point", "FlightSpec", "TimedFlight", "timed_flight", "leg_times", "knot_speeds", "route_time_s",
@@ -56,6 +62,9 @@ class Limits:
     hold_radius_m: float = 0.0
     takeoff_mps: float | None = None  # the take-off's slow climb below ``takeoff_alt_m`` (None: climb_mps)
     takeoff_alt_m: float = 0.0
+    corner_rule: str | None = None  # planner.model.corners: how pass-through corners slow it (None: they do not)
+    corner_radius_m: float = 0.0
+    corner_accel_mps2: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("speed_mps", "climb_mps", "descent_mps", "land_mps"):
@@ -70,6 +79,7 @@ class Limits:
                 raise ValueError(f"{name} must be >= 0, not {value!r}")
         if self.takeoff_mps is not None and not (math.isfinite(self.takeoff_mps) and self.takeoff_mps > 0):
             raise ValueError(f"takeoff_mps must be a positive number or None (climb_mps), not {self.takeoff_mps!r}")
+        check_corner_fields(self.corner_rule, self.corner_radius_m, self.corner_accel_mps2)
 
     def climb_stages(self, altitude_m: float) -> tuple[tuple[float, float], ...]:
         """The take-off climb to ``altitude_m`` as (metres, m/s) stages: the slow band near the ground at
@@ -165,12 +175,16 @@ def leg_times(dist_m, u0, u1, speed_mps: float, accel_mps2: float | None):
     return t_acc, t_mid, t_brk, peak
 
 
-def knot_speeds(dist_m: np.ndarray, stop: np.ndarray, speed_mps: float, accel_mps2: float | None) -> np.ndarray:
-    """Speed at each knot (len(dist) + 1 knots): 0 at stops, else as fast as the cruise speed and the
-    acceleration limit allow in both directions (forward and backward pass)."""
+def knot_speeds(dist_m: np.ndarray, stop: np.ndarray, speed_mps: float, accel_mps2: float | None,
+                cap_mps=None) -> np.ndarray:
+    """Speed at each knot (len(dist) + 1 knots): 0 at stops, else as fast as the cruise speed, the knot's
+    corner cap ``cap_mps`` (planner.model.corners.corner_caps; None: none) and the acceleration limit allow in
+    both directions (forward and backward pass: a corner is braked for before it and accelerated from after)."""
     u = np.where(stop, 0.0, speed_mps)
     if accel_mps2 is None or stop.all():  # every knot at rest: nothing to bound (rest-to-rest legs)
         return u
+    if cap_mps is not None:
+        u = np.minimum(u, np.asarray(cap_mps, float))
     two_a = 2.0 * float(accel_mps2)
     for i in range(len(dist_m)):
         u[i + 1] = min(u[i + 1], math.sqrt(u[i] * u[i] + two_a * dist_m[i]))
@@ -218,7 +232,7 @@ def _profile(limits: Limits, spec: FlightSpec):
     knots, stop, hover = _knots(spec)
     seg = np.diff(knots, axis=0)
     dist = np.linalg.norm(seg, axis=1)
-    u = knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2)
+    u = knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2, corner_caps(knots, limits))
     t_acc, t_mid, t_brk, peak = leg_times(dist, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2)
     lead = np.concatenate([[0.0], _tail_s(limits.hold_radius_m, dist, u[1:], peak, t_acc, t_mid, t_brk,
                                           limits.speed_mps, limits.accel_mps2)])

@@ -205,3 +205,55 @@ def test_a_waypoint_just_before_a_stop_is_passed_no_faster_than_the_vehicle_can_
     expected = ALT / 2.5 + _stop_to_stop_s(_dist(HOME, far), 10.0, 2.5)
     assert math.isclose(reached[3], expected, abs_tol=0.01)
     assert reached[3] - reached[2] > 0.3  # about sqrt(2 x 0.4 / 2.5) = 0.57 s from the waypoint to rest
+
+
+def _corner_mission(turn_deg, speed_mps, leg_m=400.0):
+    corner = _point(0, leg_m)
+    end = _point(turn_deg, leg_m, corner)
+    items = (MissionItem(0, REL, mavlink.MAV_CMD_NAV_TAKEOFF, z=ALT),
+             MissionItem(1, REL, mavlink.MAV_CMD_DO_CHANGE_SPEED, param1=1, param2=speed_mps, param3=-1),
+             _wp(2, *corner), _wp(3, *end, mavlink.MAV_CMD_NAV_LOITER_TIME, 1.0),
+             MissionItem(4, REL, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH))
+    return items, corner, end
+
+
+def _fly_to_reached(items, kin, seq, step_s=0.05):
+    flight = Flight(FlightConfig(*HOME, kinematics=kin), lambda: items)
+    flight.start_mission(0)
+    reached, slowest = {}, math.inf
+    while seq not in reached and flight.time_s < 2000:
+        for e in flight.advance(step_s):
+            if e.kind == "reached":
+                reached[e.seq] = e.time_s
+        if flight.time_s > 20.0 and 2 not in reached or 2 in reached and flight.time_s - reached[2] < 0.5:
+            slowest = min(slowest, flight.v_mps)  # over the corner (sampled every step_s: 0.12 m/s apart)
+    return reached, slowest
+
+
+def test_px4_slows_for_a_corner_to_its_tangent_circle_speed():
+    """A 90-degree pass-through corner between 400 m legs: PX4 passes it at sqrt(MPC_XY_TRAJ_P MPC_ACC_HOR
+    NAV_ACC_RAD tan(45 deg)) = 3.87 m/s and loses (V - v)^2 / (a V) against a straight pass."""
+    v = math.sqrt(0.5 * 3.0 * 10.0)
+    items, corner, end = _corner_mission(90.0, 5.0)
+    reached, at_corner = _fly_to_reached(items, PX4, 3)
+    assert v - 1e-6 <= at_corner < v + 0.16
+    legs = reached[3] - _climb_s_px4()
+    expected = _stop_to_stop_s(_dist(HOME, corner) + _dist(corner, end), 5.0, 3.0) + (5.0 - v) ** 2 / 15.0
+    assert math.isclose(legs, expected, abs_tol=0.02)
+
+
+def _climb_s_px4():
+    return 10.0 / 1.5 + (ALT - 10.0) / 3.0  # MPC_TKO_SPEED below MPC_LAND_ALT1, then MPC_Z_V_AUTO_UP
+
+
+def test_arducopter_slows_for_a_corner_by_what_the_s_curve_overlap_does_not_save():
+    """A 90-degree corner at 10 m/s: the legs' ramps overlap 2 sqrt(WPNAV_RADIUS / (WPNAV_ACCEL sin 45 deg))
+    seconds of the 4 s a stop would cost, and the corner costs the rest."""
+    overlap = 2.0 * math.sqrt(2.0 / (2.5 * math.sin(math.radians(45.0))))
+    items, corner, end = _corner_mission(90.0, 10.0)
+    reached, at_corner = _fly_to_reached(items, ARDUCOPTER, 3)
+    expected = ALT / 2.5 + _stop_to_stop_s(_dist(HOME, corner) + _dist(corner, end), 10.0, 2.5)
+    assert math.isclose(reached[3], expected + 10.0 / 2.5 - overlap, abs_tol=0.02)
+    assert 2.0 < at_corner < 5.0
+    straight, _, _ = _corner_mission(0.0, 10.0)
+    assert _fly_to_reached(straight, ARDUCOPTER, 3)[0][3] < reached[3] - 1.5

@@ -102,6 +102,13 @@ def test_paper_template_keeps_instant_acceleration():
     assert load_template("paper").accel_mps2 is None
 
 
+def test_firmware_templates_slow_for_corners_and_the_paper_does_not():
+    px4, ardu, paper = (load_template(n).limits() for n in ("px4-multicopter", "ardupilot-copter", "paper"))
+    assert (px4.corner_rule, px4.corner_radius_m, px4.corner_accel_mps2) == ("tangent-circle", 10.0, 1.5)
+    assert (ardu.corner_rule, ardu.corner_radius_m, ardu.corner_accel_mps2) == ("scurve-blend", 2.0, 5.0)
+    assert paper.corner_rule is None  # and a template without the fields keeps corners at cruise speed
+
+
 def test_paper_template_is_table_3():
     t = load_template("paper")
     p = Params()
@@ -261,6 +268,10 @@ _BAD = [
     ("px4-multicopter", ("takeoff_mps",), 0, "takeoff_mps", "positive"),
     ("px4-multicopter", ("takeoff_alt_m",), -3, "takeoff_alt_m", ">= 0"),
     ("px4-multicopter", ("items",), [], "items", "object"),
+    ("px4-multicopter", ("corner_rule",), "smooth", "corner_rule", "tangent-circle"),
+    ("px4-multicopter", ("corner_radius_m",), 0, "corner_radius_m", "positive"),
+    ("ardupilot-copter", ("corner_accel_mps2",), None, "corner_accel_mps2", "positive"),
+    ("ardupilot-copter", ("corner_rule",), 3, "corner_rule", "string or null"),
     ("ardupilot-copter", ("name",), "  ", "name", "empty"),
 ]
 

@@ -105,6 +105,7 @@ def test_chain_legs_price_a_chain_as_the_kinematics_fly_it(template):
     timed trajectory of the same flight (less its climb and landing); all stops give rest_to_rest_legs."""
     from gcs.mission.templates import load_template
     from planner.model.energy import chain_legs, climb_and_landing, rest_to_rest_legs, trajectory_energy_wh
+    from planner.model.corners import corner_caps
     from planner.model.kinematics import FlightSpec, Point, timed_flight
 
     t = load_template(template)
@@ -114,7 +115,8 @@ def test_chain_legs_price_a_chain_as_the_kinematics_fly_it(template):
     x = np.concatenate([[0.0], np.cumsum(d)])
     pts = tuple(Point(float(v), 0.0, 50.0, 0.0, s) for v, s in zip(x[1:], stop[1:]))  # stops, no hold
     flight = timed_flight(lim, FlightSpec((0.0, 0.0), 50.0, pts))
-    lt, le = chain_legs(e, lim, np.append(d, x[-1]), stop + [True])
+    knots = np.append(x, 0.0)[:, None] * [1.0, 0.0]  # out along x and straight back to the pad
+    lt, le = chain_legs(e, lim, np.append(d, x[-1]), stop + [True], corner_caps(knots, lim))
     assert le.sum() + climb_and_landing(e, lim, 50.0)[2] == pytest.approx(
         trajectory_energy_wh(flight.trajectory, e), rel=1e-9)
     assert np.allclose(chain_legs(e, lim, d, [True] * 6)[1], rest_to_rest_legs(e, lim, d)[1])
