@@ -5,7 +5,10 @@ the simulator's step-by-step integration and of the planner: climb at the climb 
 near the ground), legs from stop to stop
 as trapezoids at the firmware's acceleration (plain waypoints between two waypoints passed at speed), hold
 times from the moment the item is reached (PX4: inside NAV_ACC_RAD), the RTL return at the cruise-speed
-parameter (PX4 first climbs to RTL_RETURN_ALT). Completion time ends on arrival over home.
+parameter (PX4 first climbs to RTL_RETURN_ALT). A plain waypoint passed at speed is passed no faster than the
+firmware's corner speed for its turn (PX4: sqrt(MPC_XY_TRAJ_P MPC_ACC_HOR NAV_ACC_RAD tan(alpha / 2)), alpha the
+angle between the legs; ArduCopter: the speed that loses what the S-curve overlap within WPNAV_RADIUS does not
+save of a stop). Completion time ends on arrival over home.
 """
 
 from __future__ import annotations
@@ -41,6 +44,26 @@ def _inside_s(radius: float, cruise: float, a: float) -> float:
     return (radius - cruise ** 2 / (2 * a)) / cruise + cruise / a
 
 
+def _corner_mps(firmware: str, turn_deg: float, out_m: float, cruise: float, a: float) -> float:
+    turn = math.radians(turn_deg)
+    if firmware == "px4":  # NAV_ACC_RAD 10 m, MPC_XY_TRAJ_P 0.5
+        if out_m < 10.0:
+            return 0.0
+        return cruise if turn < 1e-9 else min(cruise, math.sqrt(0.5 * a * 10.0 / math.tan(turn / 2)))
+    if turn < 1e-9:  # ArduCopter: WPNAV_RADIUS 2 m, WPNAV_ACCEL_C 0 = 2 x WPNAV_ACCEL
+        return cruise
+    if 2 * a * math.sin(turn / 2) >= 2 * a:
+        return 0.0
+    overlap = min(cruise / a, 2 * math.sqrt(2.0 / (a * math.sin(turn / 2))))
+    return cruise - math.sqrt(cruise * cruise - a * cruise * overlap)
+
+
+def _turn_deg(a, b, c) -> float:
+    _, back, _ = _GEOD.inv(a[1], a[0], b[1], b[0])
+    out = _GEOD.inv(b[1], b[0], c[1], c[0])[0]
+    return abs((out - back - 180.0 + 180.0) % 360.0 - 180.0)
+
+
 def completion_s(plan_path, firmware: str) -> float:
     """Mission start to arrival back over home, for the mission of ``plan_path`` flown from its home."""
     cruise0, a, climb, radius, rtl_alt, rtl_climb = RULES[firmware]
@@ -72,9 +95,13 @@ def completion_s(plan_path, firmware: str) -> float:
             legs.append((here, home, True, cruise0, 0.0))
             here = home
     v = 0.0
-    for start, end, stop, cruise, hold in legs:
+    for k, (start, end, stop, cruise, hold) in enumerate(legs):
         length = _GEOD.inv(start[1], start[0], end[1], end[0])[2]
         v_end = 0.0 if stop else cruise
+        if not stop and k + 1 < len(legs):
+            after = legs[k + 1][1]
+            out_m = _GEOD.inv(end[1], end[0], after[1], after[0])[2]
+            v_end = _corner_mps(firmware, _turn_deg(start, end, after), out_m, cruise, a)
         t += _run_s(length, min(v, cruise), v_end, cruise, a)
         if stop and hold > 0:
             t += hold - (min(hold, _inside_s(radius, cruise, a)) if radius else 0.0)
