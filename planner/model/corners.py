@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-__all__ = ["CORNER_RULES", "turn_angles", "corner_caps"]
+__all__ = ["CORNER_RULES", "SAME_POINT_M", "turn_angles", "corner_caps", "check_corner_fields"]
 
 CORNER_RULES = ("tangent-circle", "scurve-blend")
 
