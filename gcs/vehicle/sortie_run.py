@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from gcs.vehicle.battery_check import charge_refusal
 from gcs.vehicle.drone_watch import DroneWatch
-from gcs.vehicle.fly_commands import begin_mission, plan_items, start_drone
+from gcs.vehicle.fly_commands import begin_mission, disarm, plan_items, start_drone
 from gcs.vehicle.fly_report import DroneResult
 from gcs.vehicle.sortie_clock import SortieStart, next_start
 from gcs.vehicle.targets import whole_flight_s
@@ -42,6 +42,10 @@ _log = logging.getLogger(__name__)
 
 #: Vehicle seconds before a later sortie's start at which the drone is armed (the plan's swap includes arming).
 ARM_LEAD_S = 5.0
+
+#: Vehicle seconds by which a later sortie's start may follow the start judged at the landing and still be that
+#: start: the commands' own latency (about 0.1 s of wall time, README "Flight-true missions").
+START_SLACK_S = 1.0
 
 #: Default --max-late (s): a sortie that would start later than planned by more is not flown. Our choice: 1 % of
 #: a typical 15-minute sortie, the agreement of gcs sitl with plan.json (README, "Flight-true missions").
@@ -191,16 +195,46 @@ class SortieRun:
             return
         if not new.vclock.wait_until(origin + when.at_s, self.halt):
             return  # armed on the ground: the flight loop disarms it
+        if not self._still_on_time(new, origin, when, target, who):
+            return
         self.begun_vehicle_s = new.vclock.now()
         begin_mission(self.system, new)
 
-    def _separated(self, when: SortieStart, target, who: str) -> SortieStart | None:
+    def _still_on_time(self, new, origin: float, when: SortieStart, target, who: str) -> bool:
+        """The start judged again as it is given. Upload, the charge check and arming take wall time, a lot of
+        vehicle time under a simulator's speed-up, so the start can come later than judged at the landing:
+        later than planned by more than --max-late, or later than judged and no longer clear of the other
+        drones, the sortie is not flown and the drone is disarmed on its pad; a start that needs holding is
+        held."""
+        at = (new.vclock.now() or 0.0) - origin
+        if at <= when.at_s + START_SLACK_S:
+            return True
+        late = at - target.start_s
+        if late > self.max_late_s:
+            why = (f"{who} would start {late:.1f} s late (t = {at:.1f} s, planned {target.start_s:.1f} s; "
+                   f"--max-late {self.max_late_s:g} s) after its upload and arming: not flown, the plan's "
+                   "separation holds only at its times")
+        else:
+            again = self._separated(SortieStart(at, late, True), target, who, self.next - 1)
+            if again is not None:
+                self.starts_s[self.next - 1] = again.at_s
+                return again.at_s <= at or new.vclock.wait_until(origin + again.at_s, self.halt)
+            why = self.stopped
+        disarm([self.system])
+        new.error = why  # the flight loop sees this sortie end on the ground
+        self._stop(why, self.next - 1)
+        return False
+
+    def _separated(self, when: SortieStart, target, who: str, first: int | None = None) -> SortieStart | None:
         """A late start re-checked against the other drones' flights (gcs.mission.sortie_recheck): as it is, held
-        on the pad to the first clear start within --max-late, or None (refused, the reason kept)."""
+        on the pad to the first clear start within --max-late, or None (refused from sortie index ``first``, the
+        reason kept). Without a re-check (no plan.json timelines) the start stands as it is."""
+        if self.recheck is None:
+            return when
         check = self.recheck(target.uav_id, target.sortie, when.at_s, target.start_s + self.max_late_s)
         if check.start_s is None:
             self._stop(f"{who} would start {when.late_s:.1f} s late and lose separation: {check.conflict}; no start "
-                       f"within --max-late {self.max_late_s:g} s keeps it: not flown")
+                       f"within --max-late {self.max_late_s:g} s keeps it: not flown", first)
             return None
         if check.held_s > 0:
             self.holds[target.sortie] = (check.held_s, check.conflict)

@@ -32,15 +32,17 @@ class _Energy:
 
 
 class _Landed:
-    """Sortie 1 after its landing: started at vehicle time 1000 s, landed at 1175 s; the vehicle clock already past
-    sortie 2's arming time (measured at a high rate), so nothing waits on a wall clock."""
+    """Sortie 1 after its landing: started at vehicle time 1000 s, landed at ``landed_v``; the vehicle clock reads
+    ``now_v`` now and runs at ``rate`` (default: already past sortie 2's arming time, so nothing waits on a wall
+    clock)."""
 
-    def __init__(self, target, landed_v: float = 1175.0):
+    def __init__(self, target, landed_v: float = 1175.0, now_v: float = 1400.0, rate: float | None = None):
         self.target, self.markers = target, {"start": 1000.0, "landed": landed_v}
         self.vclock = VehicleClock()
         now = time.monotonic()
-        self.vclock.sample(landed_v + 1.0, wall_s=now - 1.0)
-        self.vclock.sample(1400.0, wall_s=now)
+        rate = now_v - landed_v - 1.0 if rate is None else rate
+        self.vclock.sample(now_v - rate, wall_s=now - 1.0)
+        self.vclock.sample(now_v, wall_s=now)
         self.lost = self.error = None
         self.landed, self.energy = True, _Energy()
 
@@ -59,10 +61,16 @@ class _System:
         return 7
 
 
-def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, recheck=None, folder_check=None):
+def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, recheck=None, folder_check=None,
+                past_start_s: float = -0.1, rate: float = 1.0):
     """Sortie 2 of drone 1 (vehicle 7) after the swap, the vehicle reporting ``charge_pct``; returns the run and
-    what was commanded."""
+    what was commanded. The vehicle clock reads, at the landing's judgement, ``past_start_s`` after the start judged
+    then (just before it by default, with an arming lead of 0.05 s, so the start is given on time) and runs at
+    ``rate``: a clock already past the start is a slow upload or arming."""
     commanded = []
+    monkeypatch.setattr(sortie_run_module, "ARM_LEAD_S", 0.05)
+    monkeypatch.setattr(sortie_run_module, "disarm", lambda systems: commanded.append("disarm"))
+    at = max(298.0, landed_v - 1000.0 + 120.0)
 
     class _Next:  # the second sortie's telemetry: the battery reading the check reads
         def __init__(self, system, target, items, vclock=None, fresh_pack=False):
@@ -86,7 +94,8 @@ def _fly_second(tmp_path, monkeypatch, charge_pct, landed_v: float = 1175.0, rec
              MissionTarget(1, 7, tmp_path / "uav-1-2.plan", 327.0, predicted_wh=21.123, sortie=2, start_s=298.0,
                            end_s=662.0)]
     run = SortieRun(_System(), type("L", (), {"sdk_timeout": None, "retry_timeout_s": 0.5})(), chain,
-                    _Landed(chain[0], landed_v), swap_s=120.0, max_late_s=10.0, upload_timeout_s=1.0,
+                    _Landed(chain[0], landed_v, 1000.0 + at + past_start_s, rate), swap_s=120.0, max_late_s=10.0,
+                    upload_timeout_s=1.0,
                     halt=threading.Event(), battery=NEED, recheck=recheck, folder_check=folder_check)
     run.poll()
     run.join(5.0)
@@ -137,3 +146,28 @@ def test_a_swap_after_the_touchdown_does_not_erase_the_sortie_s_energy():
     assert e.used_wh == pytest.approx(392 * 100 / 3600)
     e.sample({"energy_consumed": 0}, commanded=True)  # gcs sitl swaps the pack on the pad after the touchdown
     assert e.used_wh == pytest.approx(392 * 100 / 3600)
+
+
+def test_a_start_given_later_than_max_late_after_a_slow_upload_is_not_flown(tmp_path, monkeypatch):
+    # judged on time at the landing, but upload, charge check and arming took 30 s of vehicle time (a simulator at
+    # a high speed-up): the start is judged again as it is given, and refused; the armed drone is disarmed
+    run, commanded = _fly_second(tmp_path, monkeypatch, charge_pct=100.0, past_start_s=30.0)
+    assert commanded == ["upload", "arm", "disarm"]
+    assert run.stopped.startswith("vehicle 7 (drone 1) sortie 2 would start 30.")
+    assert "after its upload and arming: not flown" in run.stopped and "--max-late 10 s" in run.stopped
+    second = run.results()[1]
+    assert second.start_s is None and second.error == run.stopped and run.finished()
+
+
+def test_a_start_a_little_late_after_arming_is_re_checked_for_separation(tmp_path, monkeypatch):
+    calls = []
+
+    def recheck(uav_id, sortie, earliest_s, latest_s):
+        calls.append((uav_id, sortie, round(earliest_s), latest_s))
+        return type("Check", (), {"start_s": None, "conflict": "at a start of t = 303 s it comes within 80 m of drone 2",
+                                  "held_s": 0.0})()
+
+    run, commanded = _fly_second(tmp_path, monkeypatch, charge_pct=100.0, past_start_s=5.0, recheck=recheck)
+    assert calls == [(1, 2, 303, 308.0)]  # on time at the landing (no re-check then); 5 s late at the start
+    assert commanded == ["upload", "arm", "disarm"] and "lose separation" in run.stopped
+    assert run.results()[1].error == run.stopped

@@ -73,7 +73,7 @@ def _recheck(result, calls):
 def test_gcs_fly_holds_a_late_sortie_on_its_pad_until_its_clear_start(tmp_path, monkeypatch):
     calls = []
     # landed at 185 s: with the 120 s swap it starts at 305 s, 7 s after its planned 298 s
-    run, commanded = _fly_second(tmp_path, monkeypatch, 100.0, landed_v=1185.0,
+    run, commanded = _fly_second(tmp_path, monkeypatch, 100.0, landed_v=1185.0, rate=4.0,
                                  recheck=_recheck(LateCheck(309.0, "at a start of t = 305.0 s it comes within 80.0 m "
                                                                    "of drone 2", 4.0), calls))
     assert calls == [(1, 2, 305.0, 308.0)]  # re-checked from its late start up to planned + --max-late
