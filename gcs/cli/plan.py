@@ -150,7 +150,7 @@ def plan(sensors, uavs, max_uavs, home, radius, altitude, speed, battery_wh, res
     elif sensors is None:
         raise GcsInputError("missing: a sensor file (CSV or GeoJSON), or --revisit FLY.json", field="SENSORS")
     else:
-        with _TerminalBar("--speed auto") as progress:
+        with _TerminalBar("--speed auto" if options.speed_mps == "auto" else "--uavs auto") as progress:
             planned = plan_mission(sensors, out_dir, options, note=note, progress=progress)
     for w in planned.warnings:
         click.echo(f"gcs: warning: {w}", err=True)

@@ -45,17 +45,30 @@ def _estimate(planned) -> int:
     return max(1, math.ceil(sum(d.energy_wh for d in ep.drones) / ep.energy.usable_wh))
 
 
-def auto_uavs(sensors_path, options, max_uavs: int = 10, note=None):
+def auto_uavs(sensors_path, options, max_uavs: int = 10, note=None, progress=None):
     """(k, PlannedMission) with the fewest drones that finish with one sortie each (see the module docstring).
-    Raises GcsEnergyError naming the energy missing when even ``max_uavs`` drones cannot."""
+    Raises GcsEnergyError naming the energy missing when even ``max_uavs`` drones cannot. ``progress(done,
+    total)`` hears after each fleet size's whole plan, out of at most ``max_uavs`` (the walk usually stops
+    sooner; the last call, done = total, is made when it has)."""
     one = replace(options, max_sorties=1, sys_ids=None)
     results: dict[int, tuple] = {}
 
     def at(k):
         if k not in results:
             results[k] = try_plan(sensors_path, replace(one, uavs=k))
+            if progress is not None:
+                progress(min(len(results), max_uavs - 1), max_uavs)
         return results[k]
 
+    try:
+        return _walk(at, options, sensors_path, max_uavs, note)
+    finally:
+        if progress is not None:
+            progress(max_uavs, max_uavs)
+
+
+def _walk(at, options, sensors_path, max_uavs, note):
+    """auto_uavs' search over fleet sizes, ``at(k)`` the (plan, shortfall) of k drones on one battery each."""
     k0 = max(1, min(max_uavs, int(options.uavs) if isinstance(options.uavs, int) else 1))
     first, short = at(k0)
     if first is not None:
@@ -166,14 +179,15 @@ def _cruise_too_slow(sensors_path, options):
 def plan_auto(sensors_path, options, note=None, progress=None):
     """(PlannedMission, options as chosen) for ``uavs="auto"`` and/or ``speed_mps="auto"``. With both, every
     candidate speed gets its own fewest-drones search; the fewest drones win, then the shortest time.
-    ``progress(done, total)`` counts the candidate speeds of ``speed_mps="auto"``."""
+    ``progress(done, total)`` counts the candidate speeds of ``speed_mps="auto"``, or with ``uavs="auto"`` alone
+    the fleet sizes tried."""
     auto_k, auto_v = options.uavs == "auto", options.speed_mps == "auto"
     base = replace(options, uavs=1 if auto_k else options.uavs, speed_mps=None if auto_v else options.speed_mps)
     if auto_k and not auto_v:
         why = _cruise_too_slow(sensors_path, base)
         if why is not None:  # the template's cruise leaves a sensor out of reach (gcs.mission.cruise)
             base = replace(base, speed_mps=why[0])
-        k, planned = auto_uavs(sensors_path, base, options.max_uavs, note)
+        k, planned = auto_uavs(sensors_path, base, options.max_uavs, note, progress)
         if why is not None:
             from gcs.mission.cruise import speed_choice
 
