@@ -193,7 +193,8 @@ def _costs(stops, collections, depot, e, limits, altitude, cap_wh, swap_s, home=
     leg_t, leg_e = chain_legs(e, limits, dist, stop, cap)
     # a sortie that ends at a pass-through waypoint brakes to rest there first (kinematics.route_spec): the leg
     # prices assumed speed, so the way home is charged the whole braking ramp on top (more than it costs)
-    brake_t, brake_e = braking_from(e, limits, knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2, cap))
+    brake_t, brake_e = braking_from(e, limits, knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2, cap,
+                                                                  limits.jerk_mps3))
     home_end_t, home_end_e = home_t + brake_t, home_e + brake_e
     up, down, vert = climb_and_landing(e, limits, altitude)
     carried = _carried(collections, len(stops))

@@ -60,6 +60,14 @@ def parse_template(data: object, source: str = "<template>") -> Template:
         check_corner_fields(values["corner_rule"], values["corner_radius_m"], values["corner_accel_mps2"])
     except ValueError as exc:
         raise fail(str(exc).split(" ", 1)[0], str(exc).split(" ", 1)[1]) from None
+    try:
+        from planner.model.ramps import check_jerk
+
+        check_jerk(values["jerk_mps3"])
+    except ValueError as exc:
+        raise fail("jerk_mps3", str(exc).split(" ", 1)[1]) from None
+    if values["jerk_mps3"] is not None and values["accel_mps2"] is None:
+        raise fail("jerk_mps3", "needs accel_mps2 (a jerk limit bounds how fast the acceleration builds up)")
     if values["max_hover_s"] is not None and not values["max_hover_s"] > 0:  # type: ignore[operator]
         raise fail("max_hover_s", f"must be positive or null, not {values['max_hover_s']}")
     autopilot = values["autopilot"]

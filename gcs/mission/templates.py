@@ -20,7 +20,8 @@ speed below ``land_alt_m``, ``hold_radius_m`` the radius inside which a hold tim
 NAV_ACC_RAD; 0 = from standing at the point, ArduCopter), ``takeoff_mps`` the take-off's climb speed below
 ``takeoff_alt_m`` (PX4's MPC_TKO_SPEED below MPC_LAND_ALT1; null = ``climb_mps`` throughout, as ArduCopter's
 NAV_TAKEOFF at WPNAV_SPEED_UP), ``corner_rule`` / ``corner_radius_m`` / ``corner_accel_mps2`` how fast a
-pass-through waypoint may be passed for its turn (planner.model.corners; null: at cruise speed). The shipped
+pass-through waypoint may be passed for its turn (planner.model.corners; null: at cruise speed), ``jerk_mps3``
+the jerk limit of every speed ramp (planner.model.ramps, WPNAV_JERK / MPC_JERK_AUTO; null: trapezoids). The shipped
 templates cite the firmware parameters their defaults come from.
 
 A recipe gives the command and frame by their pymavlink names and params 1-4 (``null`` = NaN, meaning "firmware
@@ -119,11 +120,12 @@ _TOP_FIELDS = {
     "corner_rule": (str, type(None)),
     "corner_radius_m": float,
     "corner_accel_mps2": (float, type(None)),
+    "jerk_mps3": (float, type(None)),
     "items": dict,
     "energy": dict,
 }
 _OPTIONAL = {"notes", "max_hover_s", "energy", "land_alt_m", "hold_radius_m", "takeoff_mps", "takeoff_alt_m",
-             "corner_rule", "corner_radius_m", "corner_accel_mps2"}
+             "corner_rule", "corner_radius_m", "corner_accel_mps2", "jerk_mps3"}
 
 #: The kinematics fields (planner.model.kinematics.Limits): horizontal acceleration (null = instant, the
 #: paper's model), take-off climb, descent and final landing speeds, and the height below which the landing
@@ -132,9 +134,11 @@ _OPTIONAL = {"notes", "max_hover_s", "energy", "land_alt_m", "hold_radius_m", "t
 #: take-off's own climb speed below ``takeoff_alt_m`` (optional; default null: the whole take-off at climb_mps),
 #: and how pass-through corners slow the vehicle (optional; planner.model.corners: ``corner_rule``
 #: "tangent-circle" (PX4) or "scurve-blend" (ArduCopter) with its ``corner_radius_m`` and ``corner_accel_mps2``;
-#: default null: corners are passed at cruise speed, as before).
+#: default null: corners are passed at cruise speed, as before), and the jerk limit of the speed ramps
+#: (optional; planner.model.ramps: ``jerk_mps3`` S-curves, WPNAV_JERK / MPC_JERK_AUTO; default null: trapezoids).
 KINEMATICS_FIELDS = ("accel_mps2", "climb_mps", "descent_mps", "land_mps", "land_alt_m", "hold_radius_m",
-                     "takeoff_mps", "takeoff_alt_m", "corner_rule", "corner_radius_m", "corner_accel_mps2")
+                     "takeoff_mps", "takeoff_alt_m", "corner_rule", "corner_radius_m", "corner_accel_mps2",
+                     "jerk_mps3")
 
 
 class TemplateError(ValueError):
@@ -203,6 +207,7 @@ class Template:
     corner_rule: str | None = None  # planner.model.corners (None: corners at cruise speed)
     corner_radius_m: float = 0.0
     corner_accel_mps2: float | None = None
+    jerk_mps3: float | None = None  # planner.model.ramps (None: trapezoidal ramps)
 
     @property
     def frame(self) -> int:
@@ -220,7 +225,7 @@ class Template:
         return Limits(self.cruise_speed_mps if speed_mps is None else float(speed_mps), self.accel_mps2,
                       self.climb_mps, self.descent_mps, self.land_mps, self.land_alt_m, self.hold_radius_m,
                       self.takeoff_mps, self.takeoff_alt_m, self.corner_rule, self.corner_radius_m,
-                      self.corner_accel_mps2)
+                      self.corner_accel_mps2, self.jerk_mps3)
 
 
 def templates_dir() -> Path:

@@ -169,7 +169,7 @@ def ramp_energy_j(e: EnergyParams, peak_mps, accel_mps2: float) -> np.ndarray:
     peak = np.asarray(peak_mps, float)
     half = 0.5 * peak
     u = half[..., None] * (1.0 + _NODES)
-    return half * (power_w(e, u) @ _WEIGHTS) / float(accel_mps2)
+    return half * (power_w(e, u) @ _WEIGHTS) / np.asarray(accel_mps2, float)
 
 
 def rest_to_rest_legs(e: EnergyParams, limits, dist_m) -> tuple[np.ndarray, np.ndarray]:
@@ -185,13 +185,20 @@ def chain_legs(e: EnergyParams, limits, dist_m, stop, cap_mps=None) -> tuple[np.
     others at the fastest speed that still allows every later stop and corner; ``cap_mps``: each knot's corner
     speed, planner.model.corners.corner_caps of the knots, None: no corners). A chain whose knots are all stops
     costs exactly :func:`rest_to_rest_legs`; a pass-through knot costs only the braking to its corner speed."""
-    from planner.model.kinematics import knot_speeds, leg_times
+    from planner.model.kinematics import knot_speeds, leg_times, ramp_accels
 
     d = np.asarray(dist_m, float)
-    u = knot_speeds(d, np.asarray(stop, bool), limits.speed_mps, limits.accel_mps2, cap_mps)
-    t_acc, t_mid, t_brk, peak = leg_times(d, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2)
+    jerk = getattr(limits, "jerk_mps3", None)
+    u = knot_speeds(d, np.asarray(stop, bool), limits.speed_mps, limits.accel_mps2, cap_mps, jerk)
+    times = leg_times(d, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2, jerk)
+    t_acc, t_mid, t_brk, peak = times
     joules = power_w(e, peak) * t_mid
-    if limits.accel_mps2 is not None:
+    if limits.accel_mps2 is not None and jerk is not None:
+        # each S-curve ramp as the kinematics fly it: one constant acceleration of the same time and length
+        up, down = ramp_accels(u[:-1], u[1:], times, limits.accel_mps2, jerk)
+        joules = joules + (ramp_energy_j(e, peak, up) - ramp_energy_j(e, u[:-1], up)
+                           + ramp_energy_j(e, peak, down) - ramp_energy_j(e, u[1:], down))
+    elif limits.accel_mps2 is not None:
         a = limits.accel_mps2
         # the ramp from u to the peak is the ramp from rest to the peak less the ramp from rest to u
         joules = joules + (2.0 * ramp_energy_j(e, peak, a) - ramp_energy_j(e, u[:-1], a)
@@ -202,10 +209,16 @@ def chain_legs(e: EnergyParams, limits, dist_m, stop, cap_mps=None) -> tuple[np.
 def braking_from(e: EnergyParams, limits, speed_mps) -> tuple[np.ndarray, np.ndarray]:
     """(time s, energy Wh) of braking level from ``speed_mps`` to rest at the template's acceleration (nothing
     with instant acceleration)."""
+    from planner.model.ramps import effective_accel, ramp_s
+
     u = np.asarray(speed_mps, float)
     if limits.accel_mps2 is None:
         return np.zeros_like(u), np.zeros_like(u)
-    return u / limits.accel_mps2, ramp_energy_j(e, u, limits.accel_mps2) / J_PER_WH
+    jerk = getattr(limits, "jerk_mps3", None)
+    if jerk is None:
+        return u / limits.accel_mps2, ramp_energy_j(e, u, limits.accel_mps2) / J_PER_WH
+    return (ramp_s(u, limits.accel_mps2, jerk),
+            ramp_energy_j(e, u, effective_accel(u, limits.accel_mps2, jerk)) / J_PER_WH)
 
 
 def climb_and_landing(e: EnergyParams, limits, altitude_m: float) -> tuple[float, float, float]:

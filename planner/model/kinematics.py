@@ -43,10 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.model.corners import check_corner_fields, corner_caps
+from planner.model.ramps import check_jerk, peak_mps, ramp_m, ramp_s, reach_mps
 from planner.model.trajectory import Phase, Piece, Trajectory
 
 __all__ = ["Limits", "Point", "FlightSpec", "TimedFlight", "timed_flight", "leg_times", "knot_speeds", "route_time_s",
-           "stop_cost_s", "hold_lead_s", "route_spec", "plan_time_s"]
+           "stop_cost_s", "hold_lead_s", "route_spec", "plan_time_s", "ramp_accels"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,7 @@ class Limits:
     corner_rule: str | None = None  # planner.model.corners: how pass-through corners slow it (None: they do not)
     corner_radius_m: float = 0.0
     corner_accel_mps2: float | None = None
+    jerk_mps3: float | None = None  # planner.model.ramps: S-curve ramps (None: trapezoids at accel_mps2)
 
     def __post_init__(self) -> None:
         for name in ("speed_mps", "climb_mps", "descent_mps", "land_mps"):
@@ -80,6 +82,7 @@ class Limits:
         if self.takeoff_mps is not None and not (math.isfinite(self.takeoff_mps) and self.takeoff_mps > 0):
             raise ValueError(f"takeoff_mps must be a positive number or None (climb_mps), not {self.takeoff_mps!r}")
         check_corner_fields(self.corner_rule, self.corner_radius_m, self.corner_accel_mps2)
+        check_jerk(self.jerk_mps3)
 
     def climb_stages(self, altitude_m: float) -> tuple[tuple[float, float], ...]:
         """The take-off climb to ``altitude_m`` as (metres, m/s) stages: the slow band near the ground at
@@ -154,11 +157,12 @@ class TimedFlight:
     landed_s: float
 
 
-def leg_times(dist_m, u0, u1, speed_mps: float, accel_mps2: float | None):
-    """Trapezoidal profile of straight legs: (accelerate s, cruise s, brake s, peak speed) per leg.
+def leg_times(dist_m, u0, u1, speed_mps: float, accel_mps2: float | None, jerk_mps3: float | None = None):
+    """Speed profile of straight legs: (accelerate s, cruise s, brake s, peak speed) per leg.
 
-    ``u0``/``u1`` are the entry/exit speeds (feasible: ``|u1^2 - u0^2| <= 2 a d``). With ``accel_mps2=None``
-    a leg is flown at ``speed_mps`` throughout."""
+    ``u0``/``u1`` are the entry/exit speeds (feasible: the ramp between them fits in the leg). With
+    ``accel_mps2=None`` a leg is flown at ``speed_mps`` throughout; with ``jerk_mps3`` each ramp is an S-curve
+    (planner.model.ramps: longer, same mean speed), else a trapezoid's constant acceleration."""
     d = np.asarray(dist_m, float)
     if accel_mps2 is None:
         z = np.zeros_like(d)
@@ -166,6 +170,11 @@ def leg_times(dist_m, u0, u1, speed_mps: float, accel_mps2: float | None):
     a = float(accel_mps2)
     u0 = np.asarray(u0, float) * np.ones_like(d)
     u1 = np.asarray(u1, float) * np.ones_like(d)
+    if jerk_mps3 is not None:
+        peak = peak_mps(d, u0, u1, speed_mps, a, jerk_mps3)
+        d_mid = np.maximum(0.0, d - ramp_m(u0, peak, a, jerk_mps3) - ramp_m(peak, u1, a, jerk_mps3))
+        t_mid = np.where(peak > 0, d_mid / np.where(peak > 0, peak, 1.0), 0.0)
+        return ramp_s(peak - u0, a, jerk_mps3), t_mid, ramp_s(peak - u1, a, jerk_mps3), peak
     peak = np.minimum(speed_mps, np.sqrt(np.maximum(0.0, (2 * a * d + u0 * u0 + u1 * u1) / 2)))
     peak = np.maximum(peak, np.maximum(u0, u1))
     t_acc = (peak - u0) / a
@@ -175,16 +184,36 @@ def leg_times(dist_m, u0, u1, speed_mps: float, accel_mps2: float | None):
     return t_acc, t_mid, t_brk, peak
 
 
+def ramp_accels(u0, u1, times, accel_mps2: float, jerk_mps3: float | None):
+    """(accelerating, braking) constant acceleration of each leg's two ramps from :func:`leg_times`' ``times``:
+    ``accel_mps2`` for trapezoids, the S-curve's effective dv / tau with a jerk limit (same time, same metres)."""
+    t_acc, _, t_brk, peak = times
+    a = float(accel_mps2)
+    if jerk_mps3 is None:
+        return np.full_like(peak, a), np.full_like(peak, a)
+    up = np.where(t_acc > 0, (peak - u0) / np.where(t_acc > 0, t_acc, 1.0), a)
+    down = np.where(t_brk > 0, (peak - u1) / np.where(t_brk > 0, t_brk, 1.0), a)
+    return up, down
+
+
 def knot_speeds(dist_m: np.ndarray, stop: np.ndarray, speed_mps: float, accel_mps2: float | None,
-                cap_mps=None) -> np.ndarray:
+                cap_mps=None, jerk_mps3: float | None = None) -> np.ndarray:
     """Speed at each knot (len(dist) + 1 knots): 0 at stops, else as fast as the cruise speed, the knot's
     corner cap ``cap_mps`` (planner.model.corners.corner_caps; None: none) and the acceleration limit allow in
-    both directions (forward and backward pass: a corner is braked for before it and accelerated from after)."""
+    both directions (forward and backward pass: a corner is braked for before it and accelerated from after;
+    with ``jerk_mps3`` the reach of an S-curve ramp, planner.model.ramps.reach_mps)."""
     u = np.where(stop, 0.0, speed_mps)
     if accel_mps2 is None or stop.all():  # every knot at rest: nothing to bound (rest-to-rest legs)
         return u
     if cap_mps is not None:
         u = np.minimum(u, np.asarray(cap_mps, float))
+    if jerk_mps3 is not None:
+        a = float(accel_mps2)
+        for i in range(len(dist_m)):
+            u[i + 1] = min(u[i + 1], reach_mps(u[i], dist_m[i], a, jerk_mps3))
+        for i in range(len(dist_m) - 1, -1, -1):
+            u[i] = min(u[i], reach_mps(u[i + 1], dist_m[i], a, jerk_mps3))
+        return u
     two_a = 2.0 * float(accel_mps2)
     for i in range(len(dist_m)):
         u[i + 1] = min(u[i + 1], math.sqrt(u[i] * u[i] + two_a * dist_m[i]))
@@ -202,42 +231,47 @@ def _knots(spec: FlightSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.vstack(pts), np.array(stop, bool), np.array(hover, float)
 
 
-def _tail_s(radius: float, dist, u1, peak, t_acc, t_mid, t_brk, speed: float, accel) -> np.ndarray:
-    """Per leg: seconds it takes to fly the leg's last ``radius`` metres (the whole leg if shorter)."""
+def _tail_s(radius: float, dist, u1, peak, times, acc_up, acc_down, speed: float, accel) -> np.ndarray:
+    """Per leg: seconds it takes to fly the leg's last ``radius`` metres (the whole leg if shorter); ``acc_up``
+    / ``acc_down`` the constant acceleration of each leg's two ramps (:func:`ramp_accels`)."""
+    t_acc, t_mid, t_brk, _ = times
     dist = np.asarray(dist, float)
     total = t_acc + t_mid + t_brk
     if radius <= 0:
         return np.zeros_like(dist)
     if accel is None:
         return np.minimum(dist, radius) / speed
-    a = float(accel)
     out = total.copy()
-    d_brk = (peak * peak - u1 * u1) / (2 * a)
+    d_brk = (peak * peak - u1 * u1) / (2 * acc_down)
     d_mid = peak * t_mid
     in_brk = radius <= d_brk  # inside the braking phase: solve u1 tau + a tau^2 / 2 = radius backwards
-    tau = (np.sqrt(u1 * u1 + 2 * a * radius) - u1) / a
+    tau = (np.sqrt(u1 * u1 + 2 * acc_down * radius) - u1) / acc_down
     out = np.where(in_brk, tau, out)
     in_mid = ~in_brk & (radius <= d_brk + d_mid)
     out = np.where(in_mid, t_brk + (radius - d_brk) / np.where(peak > 0, peak, 1.0), out)
     in_acc = ~in_brk & ~in_mid & (radius < dist)  # back into the acceleration phase
     rest = radius - d_brk - d_mid
-    tau_a = (peak - np.sqrt(np.maximum(0.0, peak * peak - 2 * a * rest))) / a
+    tau_a = (peak - np.sqrt(np.maximum(0.0, peak * peak - 2 * acc_up * rest))) / acc_up
     out = np.where(in_acc, t_brk + t_mid + tau_a, out)
     return np.minimum(out, total)
 
 
 def _profile(limits: Limits, spec: FlightSpec):
     """Knots, stop flags, hover items, leg vectors and lengths, knot speeds, leg phases, and the time held over
-    each knot (hover less the brake-in inside the hold radius, never negative)."""
+    each knot (hover less the brake-in inside the hold radius, never negative), and each leg's ramp
+    accelerations (:func:`ramp_accels`; None with instant acceleration)."""
     knots, stop, hover = _knots(spec)
     seg = np.diff(knots, axis=0)
     dist = np.linalg.norm(seg, axis=1)
-    u = knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2, corner_caps(knots, limits))
-    t_acc, t_mid, t_brk, peak = leg_times(dist, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2)
-    lead = np.concatenate([[0.0], _tail_s(limits.hold_radius_m, dist, u[1:], peak, t_acc, t_mid, t_brk,
+    jerk = limits.jerk_mps3
+    u = knot_speeds(dist, stop, limits.speed_mps, limits.accel_mps2, corner_caps(knots, limits), jerk)
+    times = leg_times(dist, u[:-1], u[1:], limits.speed_mps, limits.accel_mps2, jerk)
+    accs = None if limits.accel_mps2 is None else ramp_accels(u[:-1], u[1:], times, limits.accel_mps2, jerk)
+    up, down = accs if accs is not None else (None, None)
+    lead = np.concatenate([[0.0], _tail_s(limits.hold_radius_m, dist, u[1:], times[3], times, up, down,
                                           limits.speed_mps, limits.accel_mps2)])
     held = np.where(hover > 0, np.maximum(0.0, hover - lead), 0.0)
-    return knots, seg, dist, u, (t_acc, t_mid, t_brk, peak), lead, held
+    return knots, seg, dist, u, times, lead, held, accs
 
 
 def hold_lead_s(limits: Limits, spec: FlightSpec) -> np.ndarray:
@@ -249,17 +283,20 @@ def hold_lead_s(limits: Limits, spec: FlightSpec) -> np.ndarray:
 def route_time_s(limits: Limits, spec: FlightSpec) -> float:
     """The flight's completion time (arrival back over the pad at altitude) without building its pieces: the
     planner's cost function, the same arithmetic :func:`timed_flight` uses."""
-    _, _, _, _, (t_acc, t_mid, t_brk, _), _, held = _profile(limits, spec)
+    _, _, _, _, (t_acc, t_mid, t_brk, _), _, held, _ = _profile(limits, spec)
     return float(spec.start_delay_s + limits.climb_s(spec.altitude_m) + held.sum()
                  + (t_acc + t_mid + t_brk).sum())
 
 
 def stop_cost_s(limits: Limits) -> float:
     """Extra time a stop costs against passing at cruise speed, on legs long enough to reach it: braking to
-    rest and accelerating again take 2 v / a instead of covering their v^2 / a metres in v / a seconds."""
+    rest and accelerating again take 2 tau instead of covering their v tau metres in tau seconds, tau the ramp
+    (v / a for a trapezoid, v / a + a / j for an S-curve, planner.model.ramps)."""
     if limits.accel_mps2 is None:
         return 0.0
-    return limits.speed_mps / limits.accel_mps2
+    if limits.jerk_mps3 is None:
+        return limits.speed_mps / limits.accel_mps2
+    return float(ramp_s(limits.speed_mps, limits.accel_mps2, limits.jerk_mps3))
 
 
 def timed_flight(limits: Limits, spec: FlightSpec) -> TimedFlight:
@@ -283,14 +320,15 @@ def timed_flight(limits: Limits, spec: FlightSpec) -> TimedFlight:
         z += h
     airborne = t
 
-    knots, seg, dist, u, (t_acc, t_mid, t_brk, peak), _, held = _profile(limits, spec)
-    a = 0.0 if limits.accel_mps2 is None else float(limits.accel_mps2)
+    knots, seg, dist, u, (t_acc, t_mid, t_brk, peak), _, held, accs = _profile(limits, spec)
+    up, down = accs if accs is not None else (np.zeros_like(dist), np.zeros_like(dist))
     arrival, departure = [], []
     for i in range(len(dist)):
         if dist[i] > 0:
             e = seg[i] / dist[i]
             p = knots[i].copy()
-            for dur, v_start, acc in ((t_acc[i], u[i], a), (t_mid[i], peak[i], 0.0), (t_brk[i], peak[i], -a)):
+            for dur, v_start, acc in ((t_acc[i], u[i], up[i]), (t_mid[i], peak[i], 0.0),
+                                      (t_brk[i], peak[i], -down[i])):
                 if dur <= 0:
                     continue
                 add(dur, p, e * v_start, e * acc, Phase.CRUISE)
