@@ -27,6 +27,8 @@ import math
 
 from pyproj import Geod
 
+from sitl.scurve import reach_mps
+
 __all__ = ["corner_mps", "pass_speed_mps"]
 
 _GEOD = Geod(ellps="WGS84")
@@ -103,5 +105,8 @@ def pass_speed_mps(here, path, cruise_mps: float, kin) -> float:
             v = corner_mps(_turn_at(points, i), out_m, cruise_mps, kin)
         else:
             v = math.inf
-        best = min(best, math.sqrt(v * v + 2.0 * a * ahead_m) if math.isfinite(v) else math.inf)
+        if not math.isfinite(v):
+            continue
+        reach = (reach_mps(v, ahead_m, a, kin.jerk_mps3) if kin.jerk_mps3 else math.sqrt(v * v + 2.0 * a * ahead_m))
+        best = min(best, reach)
     return best

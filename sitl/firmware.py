@@ -63,6 +63,7 @@ class Kinematics:
     corner: str = "none"  # corner rule at pass-through waypoints (sitl.corners): "ardupilot", "px4" or "none"
     traj_p: float = 0.0  # PX4 MPC_XY_TRAJ_P: the corner's share of accel_mps2
     corner_accel_mps2: float = 0.0  # ArduCopter WPNAV_ACCEL_C in m/s^2 (0: twice accel_mps2)
+    jerk_mps3: float | None = None  # WPNAV_JERK / MPC_JERK_AUTO: S-curve ramps (sitl.scurve); None: trapezoids
     params: tuple[tuple[str, float], ...] = ()  # (name, value in the firmware's own unit) for PARAM_VALUE
 
     def land_speed_mps(self, alt_m: float) -> float:
@@ -84,7 +85,7 @@ class Kinematics:
 ARDUCOPTER = Kinematics(
     cruise_mps=10.0, accel_mps2=2.5, climb_mps=2.5, descent_mps=1.5, land_mps=0.5, land_slow_alt_m=10.0,
     land_blend_alt_m=10.0, acceptance_m=2.0, hold_from_radius=False, rtl_alt_m=15.0, rtl_climb_first=False,
-    rtl_loiter_s=5.0, corner="ardupilot", corner_accel_mps2=0.0,
+    rtl_loiter_s=5.0, corner="ardupilot", corner_accel_mps2=0.0, jerk_mps3=1.0,
     params=(("WPNAV_SPEED", 1000.0), ("WPNAV_ACCEL", 250.0), ("WPNAV_SPEED_UP", 250.0),
             ("WPNAV_SPEED_DN", 150.0), ("WPNAV_RADIUS", 200.0), ("WPNAV_ACCEL_C", 0.0), ("WPNAV_JERK", 1.0),
             ("LAND_SPEED", 50.0), ("LAND_ALT_LOW", 1000.0), ("RTL_ALT", 1500.0), ("RTL_SPEED", 0.0),
@@ -94,7 +95,7 @@ ARDUCOPTER = Kinematics(
 PX4 = Kinematics(
     cruise_mps=5.0, accel_mps2=3.0, climb_mps=3.0, descent_mps=1.5, land_mps=0.7, land_slow_alt_m=5.0,
     land_blend_alt_m=10.0, acceptance_m=10.0, hold_from_radius=True, rtl_alt_m=60.0, rtl_climb_first=True,
-    rtl_loiter_s=0.0, takeoff_mps=1.5, takeoff_slow_alt_m=10.0, corner="px4", traj_p=0.5,
+    rtl_loiter_s=0.0, takeoff_mps=1.5, takeoff_slow_alt_m=10.0, corner="px4", traj_p=0.5, jerk_mps3=4.0,
     params=(("MPC_XY_CRUISE", 5.0), ("MPC_TKO_SPEED", 1.5), ("MPC_ACC_HOR", 3.0), ("MPC_Z_V_AUTO_UP", 3.0), ("MPC_Z_V_AUTO_DN", 1.5),
             ("MPC_LAND_SPEED", 0.7), ("MPC_LAND_ALT1", 10.0), ("MPC_LAND_ALT2", 5.0), ("NAV_ACC_RAD", 10.0),
             ("MPC_XY_TRAJ_P", 0.5), ("MPC_JERK_AUTO", 4.0), ("RTL_RETURN_ALT", 60.0), ("RTL_LAND_DELAY", 0.0)),

@@ -3,7 +3,9 @@
 Written from the documented firmware behaviour (``sitl/firmware.py`` lists the parameters), independently of
 the simulator's step-by-step integration and of the planner: climb at the climb speed (PX4: MPC_TKO_SPEED
 near the ground), legs from stop to stop
-as trapezoids at the firmware's acceleration (plain waypoints between two waypoints passed at speed), hold
+with S-curve speed changes at the firmware's acceleration and jerk (WPNAV_JERK, MPC_JERK_AUTO: each change
+lasts dv / a + a / j, 2 sqrt(dv / j) when too small to reach a, and covers its mean speed times that; plain
+waypoints between two waypoints passed at speed), hold
 times from the moment the item is reached (PX4: inside NAV_ACC_RAD), the RTL return at the cruise-speed
 parameter (PX4 first climbs to RTL_RETURN_ALT). A plain waypoint passed at speed is passed no faster than the
 firmware's corner speed for its turn (PX4: sqrt(MPC_XY_TRAJ_P MPC_ACC_HOR NAV_ACC_RAD tan(alpha / 2)), alpha the
@@ -23,25 +25,63 @@ _GEOD = Geod(ellps="WGS84")
 
 #: cruise (m/s), accel (m/s^2), climb (m/s), acceptance radius counted for holds (m), RTL altitude, climb first
 RULES = {"ardupilot": (10.0, 2.5, 2.5, 0.0, 15.0, False), "px4": (5.0, 3.0, 3.0, 10.0, 60.0, True)}
+#: horizontal jerk limit (m/s^3): ArduCopter WPNAV_JERK 1, PX4 MPC_JERK_AUTO 4 (S-curve speed changes)
+JERK = {"ardupilot": 1.0, "px4": 4.0}
 #: the take-off's climb near the ground: (m/s, up to this height): PX4 MPC_TKO_SPEED below MPC_LAND_ALT1;
 #: ArduCopter climbs at WPNAV_SPEED_UP from the ground up
 TAKEOFF = {"ardupilot": (2.5, 0.0), "px4": (1.5, 10.0)}
 
 
-def _run_s(length_m: float, v0: float, v1: float, cruise: float, a: float) -> float:
-    """Time over ``length_m`` starting at v0 and ending at v1 (both <= cruise), accelerating at ``a``."""
-    d_up, d_down = (cruise ** 2 - v0 ** 2) / (2 * a), (cruise ** 2 - v1 ** 2) / (2 * a)
-    if d_up + d_down <= length_m:
-        return (cruise - v0) / a + (cruise - v1) / a + (length_m - d_up - d_down) / cruise
-    peak = math.sqrt((2 * a * length_m + v0 ** 2 + v1 ** 2) / 2)
-    return (peak - v0) / a + (peak - v1) / a
+def _ramp_s(dv: float, a: float, j: float) -> float:
+    """An S-curve speed change by ``dv`` from and to zero acceleration (WPNAV_JERK / MPC_JERK_AUTO ``j``)."""
+    dv = abs(dv)
+    return dv / a + a / j if dv >= a * a / j else 2.0 * math.sqrt(dv / j)
 
 
-def _inside_s(radius: float, cruise: float, a: float) -> float:
+def _ramp_m(v0: float, v1: float, a: float, j: float) -> float:
+    """The change is point-symmetric in time, so it covers its mean speed times its duration."""
+    return 0.5 * (v0 + v1) * _ramp_s(v1 - v0, a, j)
+
+
+def _run_s(length_m: float, v0: float, v1: float, cruise: float, a: float, j: float) -> float:
+    """Time over ``length_m`` starting at v0 and ending at v1 (both <= cruise), S-curve ramps at ``a``, ``j``."""
+    if _ramp_m(v0, cruise, a, j) + _ramp_m(cruise, v1, a, j) <= length_m:
+        rest = length_m - _ramp_m(v0, cruise, a, j) - _ramp_m(cruise, v1, a, j)
+        return _ramp_s(cruise - v0, a, j) + _ramp_s(cruise - v1, a, j) + rest / cruise
+    lo, hi = max(v0, v1), cruise
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _ramp_m(v0, mid, a, j) + _ramp_m(mid, v1, a, j) <= length_m else (lo, mid)
+    return _ramp_s(lo - v0, a, j) + _ramp_s(lo - v1, a, j)
+
+
+def _from_rest_m(t: float, peak: float, a: float, j: float) -> float:
+    """Metres covered t s into an S-curve from rest to ``peak``: jerk j up to the acceleration a_m, held, then
+    -j (closed form per phase); by time symmetry also the metres of a brake's last t seconds."""
+    a_m = min(a, math.sqrt(peak * j))
+    t1 = a_m / j
+    t2 = peak / a_m - t1  # the time held at a_m (0 for a short ramp)
+    if t <= t1:
+        return j * t ** 3 / 6.0
+    s1, v1 = j * t1 ** 3 / 6.0, j * t1 * t1 / 2.0
+    if t <= t1 + t2:
+        u = t - t1
+        return s1 + v1 * u + a_m * u * u / 2.0
+    s2, v2 = s1 + v1 * t2 + a_m * t2 * t2 / 2.0, v1 + a_m * t2
+    u = min(t - t1 - t2, t1)
+    return s2 + v2 * u + a_m * u * u / 2.0 - j * u ** 3 / 6.0
+
+
+def _inside_s(radius: float, cruise: float, a: float, j: float) -> float:
     """Time from entering the acceptance radius to standing at the point (braking at the end of a leg)."""
-    if cruise ** 2 / (2 * a) >= radius:
-        return math.sqrt(2 * radius / a)
-    return (radius - cruise ** 2 / (2 * a)) / cruise + cruise / a
+    brake_m = _ramp_m(cruise, 0.0, a, j)
+    if brake_m <= radius:
+        return (radius - brake_m) / cruise + _ramp_s(cruise, a, j)
+    lo, hi = 0.0, _ramp_s(cruise, a, j)
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _from_rest_m(mid, cruise, a, j) <= radius else (lo, mid)
+    return lo
 
 
 def _corner_mps(firmware: str, turn_deg: float, out_m: float, cruise: float, a: float) -> float:
@@ -67,6 +107,7 @@ def _turn_deg(a, b, c) -> float:
 def completion_s(plan_path, firmware: str) -> float:
     """Mission start to arrival back over home, for the mission of ``plan_path`` flown from its home."""
     cruise0, a, climb, radius, rtl_alt, rtl_climb = RULES[firmware]
+    jerk = JERK[firmware]
     doc = json.loads(Path(plan_path).read_text())["mission"]
     home = doc["plannedHomePosition"][:2]
     items = [(i["command"], i["params"]) for i in doc["items"]]
@@ -102,8 +143,8 @@ def completion_s(plan_path, firmware: str) -> float:
             after = legs[k + 1][1]
             out_m = _GEOD.inv(end[1], end[0], after[1], after[0])[2]
             v_end = _corner_mps(firmware, _turn_deg(start, end, after), out_m, cruise, a)
-        t += _run_s(length, min(v, cruise), v_end, cruise, a)
+        t += _run_s(length, min(v, cruise), v_end, cruise, a, jerk)
         if stop and hold > 0:
-            t += hold - (min(hold, _inside_s(radius, cruise, a)) if radius else 0.0)
+            t += hold - (min(hold, _inside_s(radius, cruise, a, jerk)) if radius else 0.0)
         v = v_end
     return t

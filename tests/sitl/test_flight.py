@@ -5,12 +5,18 @@ acceleration, stops at hold points, climbs and landings at its vertical speeds),
 """
 
 import math
+from dataclasses import replace
 
 from hypothesis import given, settings, strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from pyproj import Geod
 
-from sitl.firmware import ARDUCOPTER, PX4
+from sitl.firmware import ARDUCOPTER as ARDUCOPTER_JERK, PX4 as PX4_JERK
+
+#: These tests check the trapezoid integration (no jerk limit) against its closed forms; the S-curve ramps the
+#: firmware defaults fly are tested in tests/sitl/test_scurve.py.
+ARDUCOPTER = replace(ARDUCOPTER_JERK, jerk_mps3=None)
+PX4 = replace(PX4_JERK, jerk_mps3=None)
 from sitl.flight import Flight, FlightConfig
 from sitl.mission_store import MissionItem
 
@@ -50,9 +56,21 @@ def _mission(points, speed_mps=8.0, hover_s=(), rtl=True, seq0_home=False, delay
     return tuple(items)
 
 
-def _stop_to_stop_s(length_m, v, a):
-    """A trapezoidal (or, if short, triangular) leg from rest to rest."""
-    return length_m / v + v / a if length_m >= v * v / a else 2.0 * math.sqrt(length_m / a)
+def _stop_to_stop_s(length_m, v, a, j=None):
+    """A leg from rest to rest: trapezoidal (or, if short, triangular) without a jerk limit; with jerk ``j``
+    two S-curve ramps of tau = v / a + a / j (2 sqrt(v / j) below v = a^2 / j), each covering v tau / 2."""
+    if j is None:
+        return length_m / v + v / a if length_m >= v * v / a else 2.0 * math.sqrt(length_m / a)
+
+    def tau(dv):
+        return dv / a + a / j if dv >= a * a / j else 2.0 * math.sqrt(dv / j)
+
+    if length_m >= v * tau(v):
+        return length_m / v + tau(v)
+    vp = (-a / j + math.sqrt((a / j) ** 2 + 4.0 * length_m / a)) * a / 2.0  # vp tau(vp) = L, long ramps
+    if vp < a * a / j:
+        vp = (length_m * math.sqrt(j) / 2.0) ** (2.0 / 3.0)  # short ramps: 2 vp sqrt(vp / j) = L
+    return 2.0 * tau(vp)
 
 
 def _fly(items, kin=ARDUCOPTER, step_s=1.0, skip_seq0=False, limit_s=1e6):
@@ -162,7 +180,7 @@ def test_ardupilot_seq0_is_home_and_not_flown():
 def test_mission_ending_away_from_home_holds_and_rtl_brings_it_back():
     p = _point(270, 400)
     items = _mission([p], 10.0, rtl=False)
-    flight = Flight(FlightConfig(*HOME), lambda: items)
+    flight = Flight(FlightConfig(*HOME, kinematics=ARDUCOPTER), lambda: items)
     flight.start_mission(0)
     events = flight.advance(500.0)
     assert "mission_end" in [e.kind for e in events] and flight.state == "hold" and not flight.landed
@@ -174,7 +192,7 @@ def test_mission_ending_away_from_home_holds_and_rtl_brings_it_back():
 
 def test_land_brakes_and_descends_where_it_is():
     items = _mission([_point(0, 1000)], 10.0, rtl=False)
-    flight = Flight(FlightConfig(*HOME), lambda: items)
+    flight = Flight(FlightConfig(*HOME, kinematics=ARDUCOPTER), lambda: items)
     flight.start_mission(0)
     flight.advance(ALT / 2.5 + 4.0 + 46.0)  # climb, accelerate to 10 m/s over 20 m, cruise 460 m
     flight.land()

@@ -95,6 +95,7 @@ def test_mavsdk_arms_starts_and_sees_the_mission_time(sitl_and_mavsdk):
     # the 2 s holds already over while braking inside NAV_ACC_RAD; RTL climbs to 60 m, returns at 5 m/s
     measured = float(next(t for t in texts if t.startswith("mission time")).split()[2])
     leg = 3000e-7 * 111_200
-    expected = 10 / 1.5 + 10 / 3 + 2 * _stop_to_stop_s(leg, 10.0, 3.0) + 40 / 3 + _stop_to_stop_s(2 * leg, 5.0, 3.0)
+    expected = (10 / 1.5 + 10 / 3 + 2 * _stop_to_stop_s(leg, 10.0, 3.0, 4.0) + 40 / 3
+                + _stop_to_stop_s(2 * leg, 5.0, 3.0, 4.0))  # MPC_JERK_AUTO 4 m/s^3
     assert abs(measured - expected) / expected < 0.02
     assert True in in_air

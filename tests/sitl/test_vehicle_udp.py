@@ -6,6 +6,7 @@ import re
 import pytest
 
 from sitl.firmware import KINEMATICS
+from tests.firmware_times import _inside_s
 from tests.sitl.test_flight import _stop_to_stop_s
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from pyproj import Geod
@@ -99,11 +100,12 @@ def test_upload_and_fly_measures_length_over_speed_plus_hover(fleet, firmware):
         path = [HOME, *points]
         legs = [GEOD.inv(a[1], a[0], b[1], b[0])[2] for a, b in zip(path, path[1:])]
         back = GEOD.inv(points[-1][1], points[-1][0], HOME[1], HOME[0])[2]
-        inside = math.sqrt(2 * kin.acceptance_m / kin.accel_mps2) if kin.hold_from_radius else 0.0
+        inside = _inside_s(kin.acceptance_m, speed, kin.accel_mps2, kin.jerk_mps3) if kin.hold_from_radius else 0.0
         slow = min(40.0, kin.takeoff_slow_alt_m) if kin.takeoff_mps else 0.0  # PX4: MPC_TKO_SPEED near the ground
         takeoff_s = slow / (kin.takeoff_mps or kin.climb_mps) + (40.0 - slow) / kin.climb_mps
-        predicted = takeoff_s + sum(_stop_to_stop_s(d, speed, kin.accel_mps2) for d in legs)
-        predicted += sum(hover) - len(hover) * inside + _stop_to_stop_s(back, kin.cruise_mps, kin.accel_mps2)
+        predicted = takeoff_s + sum(_stop_to_stop_s(d, speed, kin.accel_mps2, kin.jerk_mps3) for d in legs)
+        predicted += sum(hover) - len(hover) * inside + _stop_to_stop_s(back, kin.cruise_mps, kin.accel_mps2,
+                                                                        kin.jerk_mps3)
         predicted += max(0.0, kin.rtl_alt_m - 40.0) / kin.climb_mps if kin.rtl_climb_first else 0.0
         assert abs(texts["time"] - predicted) / predicted < 1e-4
         assert math.isclose(texts["time"], texts["home"] - texts["start"], abs_tol=0.002)

@@ -19,7 +19,8 @@ from tests.test_end_to_end import HOME, SENSORS_CSV
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    # 25 Wh packs on px4-multicopter: drone 1 flies two sorties (the second planned at 298.0 s), drone 2 one
+    # 25 Wh packs on px4-multicopter: drone 1 flies two sorties (the second planned at 475.5 s with S-curve
+    # ramps, MPC_JERK_AUTO; 298.4 s before jerk limits), drone 2 one
     tmp = tmp_path_factory.mktemp("late")
     (tmp / "sensors.csv").write_text(SENSORS_CSV)
     r = CliRunner().invoke(main, ["plan", str(tmp / "sensors.csv"), "--uavs", "2", "--home", f"{HOME[0]},{HOME[1]}",
@@ -48,16 +49,16 @@ def test_a_late_start_that_meets_another_drone_is_held_until_clear_or_refused(fo
     path, doc = folder
     ff = folder_flights(path)
     planned = doc["uavs"][0]["sorties"][1]["start_s"]
-    late = planned + 1.5  # drone 1 landed late; drone 2 had started 25 s late (its own lateness, planted)
-    check = clear_start(ff, 1, 2, late, planned + 10.0, {2: [25.0]})
+    late = planned + 1.5  # drone 1 landed late; drone 2 had started 200 s late (its own lateness, planted)
+    check = clear_start(ff, 1, 2, late, planned + 10.0, {2: [200.0]})
     assert check.conflict.startswith(f"at a start of t = {late:.1f} s it comes within ")
     assert "of drone 2 at t = " in check.conflict and "(d_min 100 m, d_min_vertical 10 m)" in check.conflict
     assert check.start_s is not None and check.held_s >= 1.0 and check.start_s == pytest.approx(late + check.held_s)
     # the independent check agrees: the late start loses separation, the held one keeps it
-    assert not _separated(ff, {1: [0.0, late], 2: [25.0]}).ok
-    assert _separated(ff, {1: [0.0, check.start_s], 2: [25.0]}).ok
-    # drone 2 30 s late: no start within --max-late 10 s clears it
-    refused = clear_start(ff, 1, 2, late, planned + 10.0, {2: [30.0]})
+    assert not _separated(ff, {1: [0.0, late], 2: [200.0]}).ok
+    assert _separated(ff, {1: [0.0, check.start_s], 2: [200.0]}).ok
+    # drone 2 208 s late: no start within --max-late 10 s clears it
+    refused = clear_start(ff, 1, 2, late, planned + 10.0, {2: [208.0]})
     assert refused.start_s is None and "of drone 2" in refused.conflict
     # a drone that will not fly is no conflict
     assert clear_start(ff, 1, 2, late, planned + 10.0, {2: [None]}).conflict is None
