@@ -25,14 +25,18 @@ Corners (``sitl.corners``): a waypoint passed without stopping is passed no fast
 speed for the turn there, braked for at the acceleration above.
   ArduCopter: WPNAV_RADIUS 200 cm (the S-curve blend of two legs starts once the middle of the blend lies
   within it), WPNAV_ACCEL_C 0 cm/s^2 (corner acceleration; 0 = 2 x WPNAV_ACCEL, the default since Copter 4.5,
-  AC_WPNav::get_corner_acceleration), WPNAV_JERK 1 m/s^3 (reported, not modelled).
+  AC_WPNav::get_corner_acceleration).
   PX4: NAV_ACC_RAD 10 m and MPC_XY_TRAJ_P 0.5 (the waypoint speed sqrt(MPC_XY_TRAJ_P MPC_ACC_HOR NAV_ACC_RAD
-  tan(alpha / 2)), TrajectoryConstraints::computeStartXYSpeedFromWaypoints), MPC_JERK_AUTO 4 m/s^3 (reported,
-  not modelled).
+  tan(alpha / 2)), TrajectoryConstraints::computeStartXYSpeedFromWaypoints).
 
-Not modelled, on purpose and the same for both: jerk limits (every ramp is a constant acceleration; the real
-ones are longer by about accel / jerk), the arcs that cut corners (the legs stay straight, only the speed at the
-waypoint follows the firmware), vertical acceleration, wind, yaw.
+Jerk (``sitl.scurve``): every horizontal speed change is an S-curve, the acceleration built up and taken back
+at the jerk limit: ArduCopter WPNAV_JERK 1 m/s^3 (AC_WPNav JERK), PX4 MPC_JERK_AUTO 4 m/s^3 (mc_pos_control
+params; the jerk-limited trajectory is always used in missions). A ramp to full acceleration lasts accel / jerk
+longer than a constant-acceleration one: 2.5 s on ArduCopter, 0.75 s on PX4.
+
+Not modelled, on purpose and the same for both: ArduCopter's snap limit on its jerk ramps, the arcs that cut
+corners (the legs stay straight, only the speed at the waypoint follows the firmware), vertical acceleration,
+wind, yaw.
 """
 
 from __future__ import annotations

@@ -32,7 +32,8 @@ overlap saves T of it; on our trapezoidal legs the knot speed that loses the sam
 which is the cap (it keeps the time of the corner, not the exact speed trace inside the blend).
 
 Choices: the legs stay straight in length (the corner's arc is a few metres shorter: a little conservative);
-jerk limits (MPC_JERK_AUTO 4 m/s^3, WPNAV_JERK 1 m/s^3) are not modelled (see planner.model.kinematics). The
+the caps come from trapezoidal ramps even when the template limits jerk (planner.model.ramps lengthens the
+ramps to and from the cap, not the cap itself; the simulator does the same). The
 simulated vehicles (sitl.corners) implement the same firmware rules on their own, from the firmware's parameters.
 """
 

@@ -8,8 +8,11 @@ says how, in one place that the flight plan (gcs.mission.flight_plan) and the pl
   ``takeoff_mps`` up to ``takeoff_alt_m``, then at ``climb_mps`` (PX4's mission take-off climbs at MPC_TKO_SPEED
   while closer to the ground than MPC_LAND_ALT1 and at MPC_Z_V_AUTO_UP above, FlightTaskAuto; ArduCopter's
   NAV_TAKEOFF climbs at WPNAV_SPEED_UP throughout, ``takeoff_mps`` None);
-* every leg is a straight line flown with a trapezoidal speed profile: it accelerates at ``accel_mps2``
-  (WPNAV_ACCEL, MPC_ACC_HOR) up to the cruise speed, cruises, and brakes at the same rate; it comes to rest at
+* every leg is a straight line: it accelerates at ``accel_mps2`` (WPNAV_ACCEL, MPC_ACC_HOR) up to the cruise
+  speed, cruises, and brakes at the same rate; with ``jerk_mps3`` (WPNAV_JERK, MPC_JERK_AUTO) each ramp is an
+  S-curve, dv / a + a / j long instead of dv / a (planner.model.ramps: one constant-acceleration piece of the
+  S-curve's exact duration and length, so times and positions at the ramp ends are exact and only the speed
+  inside a ramp is a straight line), else a trapezoid; it comes to rest at
   every hover point (NAV_LOITER_TIME stops) and at the end, and passes pass-through waypoints at speed, no
   faster than the firmware's corner speed for the turn there (planner.model.corners: PX4's tangent circle at
   NAV_ACC_RAD, ArduCopter's S-curve blend within WPNAV_RADIUS; the template's ``corner_rule``). When a
@@ -25,10 +28,9 @@ says how, in one place that the flight plan (gcs.mission.flight_plan) and the pl
 
 Choices (documented in the README): vertical speed changes are instant (the vertical acceleration limits
 WPNAV_ACCEL_Z / MPC_ACC_UP_MAX cost well under a second per climb); a corner is a speed cap at its waypoint on
-straight legs (the arc that cuts it is not flown: a few metres longer, a little conservative); no jerk limit
-(MPC_JERK_AUTO 4 m/s^3, WPNAV_JERK 1 m/s^3: the real ramps are longer, ArduCopter's by about a / j = 2.5 s
-each, so every stop costs more than predicted); ``accel_mps2=None`` keeps the paper's instant acceleration
-(and then corners cost nothing either).
+straight legs (the arc that cuts it is not flown: a few metres longer, a little conservative); the corner caps
+are computed from trapezoidal ramps even with a jerk limit (planner.model.corners); ``accel_mps2=None`` keeps
+the paper's instant acceleration (and then corners and jerk cost nothing either).
 
 Completion time (the one definition): from the common start t = 0 (every mission started) to the arrival back
 over the pad at mission altitude; waiting, the take-off climb and accelerations count, the final descent does
