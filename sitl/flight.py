@@ -17,7 +17,7 @@ vehicle last arrived back over home (within ``home_tolerance_m``, at the end of 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -28,7 +28,8 @@ from sitl.firmware import ARDUCOPTER, Kinematics
 from sitl.mission_store import MissionItem
 from sitl.mission_steps import item_steps, rtl_steps
 from sitl.motion import leg_step
-from sitl.scurve import change_m, plan_leg
+from sitl.leg import Leg as _Leg
+from sitl.scurve import brake_m, next_piece_s, plan_leg
 
 __all__ = ["FlightConfig", "Event", "Flight"]
 
@@ -61,25 +62,6 @@ class Event:
     kind: str
     time_s: float
     seq: int = -1
-
-
-@dataclass
-class _Leg:
-    lat0: float
-    lon0: float
-    azimuth_deg: float
-    length_m: float
-    stop: bool
-    cruise_mps: float | None = None  # None: the current cruise speed
-    radius_m: float = 0.0  # PX4: the item counts as reached this far before the point
-    end_mps: float = math.inf  # not a stop: the fastest it may pass the end (its corner, the next stop)
-    done_m: float = 0.0
-    arrived: bool = False
-    reached_s: float | None = None
-    marks: tuple = field(default=())
-    profile: object = None  # sitl.scurve.LegProfile once a jerk-limited leg has started
-    t_s: float = 0.0  # seconds since the jerk-limited leg started
-    arrive_s: float = math.inf  # when its plan reaches the end
 
 
 class Flight:
@@ -254,8 +236,9 @@ class Flight:
         cruise = leg.cruise_mps or self.speed_mps
         jerk = self.kin.jerk_mps3
         if not leg.arrived and jerk:
-            dt, arrives = self._scurve_dt(leg, cruise, left)
-            acc = 0.0
+            leg.profile = leg.profile or plan_leg(  # planned once, at the leg's start (sitl.scurve)
+                leg.length_m, self.v_mps, cruise, 0.0 if leg.stop else leg.end_mps, self.kin.accel_mps2, jerk)
+            dt, arrives, acc = *next_piece_s(leg.profile, leg.t_s, left, leg.marks, leg.done_m), 0.0
         elif not leg.arrived:
             dt, acc, arrives = leg_step(leg.done_m, self.v_mps, leg.length_m, cruise, self.kin.accel_mps2,
                                         leg.stop, left, leg.marks, leg.end_mps)
@@ -266,20 +249,16 @@ class Flight:
             need = (self._alt_target - self.alt_m) / rate
             if need < dt:
                 dt, arrives = need, False
-        if not leg.arrived and jerk:  # the planned S-curve, evaluated exactly at the piece's end
-            leg.t_s += dt
-            done, v, _ = leg.profile.state(leg.t_s)
-            step = max(0.0, min(leg.length_m, done) - leg.done_m)
+        if not leg.arrived:
+            if jerk:  # the planned S-curve, evaluated exactly at the piece's end
+                leg.t_s += dt
+                done, v, _ = leg.profile.state(leg.t_s)
+                step = max(0.0, min(leg.length_m, done) - leg.done_m)
+            else:
+                step, v = self.v_mps * dt + 0.5 * acc * dt * dt, self.v_mps + acc * dt
             leg.done_m = min(leg.length_m, leg.done_m + step)
             self.distance_m += step
             self.v_mps = max(0.0, v)
-            arrives = arrives or leg.t_s >= leg.arrive_s - 1e-12
-        elif not leg.arrived:
-            step = self.v_mps * dt + 0.5 * acc * dt * dt
-            leg.done_m = min(leg.length_m, leg.done_m + step)
-            self.distance_m += step
-            self.v_mps = max(0.0, self.v_mps + acc * dt)
-        if not leg.arrived:
             lon, lat, _ = _GEOD.fwd(leg.lon0, leg.lat0, leg.azimuth_deg, leg.done_m)
             self.lat_deg, self.lon_deg = lat, lon
         if self._alt_target is not None:
@@ -304,21 +283,6 @@ class Flight:
                 self._held_over_home = False
                 if self._home_distance_m() <= self.config.home_tolerance_m:
                     self.mission_home_s = self.time_s
-
-    def _scurve_dt(self, leg: _Leg, cruise: float, left: float) -> tuple[float, bool]:
-        """(seconds, arrives) of the next piece of a jerk-limited leg (sitl.scurve), planned when it starts: it
-        ends at the next jerk switch, a mark, the leg's end or after ``left``."""
-        if leg.profile is None:
-            end = 0.0 if leg.stop else leg.end_mps
-            leg.profile = plan_leg(leg.length_m, self.v_mps, cruise, end, self.kin.accel_mps2, self.kin.jerk_mps3)
-            final = leg.profile.state(leg.profile.duration_s)[0]
-            leg.arrive_s = (leg.profile.duration_s if final <= leg.length_m + 1e-9
-                            else leg.profile.time_at_m(leg.length_m))
-        prof, t = leg.profile, leg.t_s
-        ends = [prof.next_switch_s(t), leg.arrive_s, t + left]
-        ends += [prof.time_at_m(mark) for mark in leg.marks if mark > leg.done_m + 1e-7]
-        dt = max(0.0, min(ends) - t)
-        return dt, t + dt >= leg.arrive_s - 1e-12
 
     def _land_piece(self, left: float) -> None:
         """Landing descent at the firmware's landing speed for the altitude (exact within each band)."""
@@ -364,8 +328,7 @@ class Flight:
             self._start_leg(*step[1:])
         elif kind == "brake":
             if self.v_mps > 0:
-                length = (change_m(self.v_mps, 0.0, self.kin.accel_mps2, self.kin.jerk_mps3) if self.kin.jerk_mps3
-                          else self.v_mps ** 2 / (2.0 * self.kin.accel_mps2))
+                length = brake_m(self.v_mps, self.kin.accel_mps2, self.kin.jerk_mps3)
                 self._leg = _Leg(self.lat_deg, self.lon_deg, self.azimuth_deg, length, True)
         elif kind == "hover":
             self._wait_left_s = max(0.0, step[1] - self._early_s)

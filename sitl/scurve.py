@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["speed_change", "change_m", "reach_mps", "LegProfile", "plan_leg"]
+__all__ = ["speed_change", "change_m", "reach_mps", "LegProfile", "plan_leg", "next_piece_s", "brake_m"]
 
 
 def speed_change(v0: float, v1: float, accel: float, jerk: float) -> list[tuple[float, float]]:
@@ -88,6 +88,12 @@ class LegProfile:
                 return t0 + dur
         return self.duration_s
 
+    @property
+    def arrive_s(self) -> float:
+        """When the plan reaches the leg's end (before its last piece ends if the leg was too short for it)."""
+        final = self.state(self.duration_s)[0]
+        return self.duration_s if final <= self.length_m + 1e-9 else self.time_at_m(self.length_m)
+
     def time_at_m(self, dist_m: float) -> float:
         """When the leg has flown ``dist_m`` (the distance only grows: bisection on time)."""
         lo, hi = 0.0, self.duration_s
@@ -135,3 +141,18 @@ def plan_leg(length_m: float, v0: float, cruise_mps: float, end_mps: float, acce
     if not pieces:
         pieces.append((0.0, 0.0, 0.0, v0, 0.0, 0.0))
     return LegProfile(tuple(pieces), float(length_m))
+
+
+def next_piece_s(profile: LegProfile, t: float, left: float, marks, done_m: float) -> tuple[float, bool]:
+    """(seconds, arrives) of the next step of a planned leg ``t`` s after its start: it ends at the next jerk
+    switch, a distance mark (the acceptance radius), the leg's end or after ``left``."""
+    arrive = profile.arrive_s
+    ends = [profile.next_switch_s(t), arrive, t + left]
+    ends += [profile.time_at_m(mark) for mark in marks if mark > done_m + 1e-7]
+    dt = max(0.0, min(ends) - t)
+    return dt, t + dt >= arrive - 1e-12
+
+
+def brake_m(v_mps: float, accel: float, jerk: float | None) -> float:
+    """Metres to brake from ``v_mps`` to rest: the S-curve with a jerk limit, else v^2 / (2 a)."""
+    return change_m(v_mps, 0.0, accel, jerk) if jerk else v_mps * v_mps / (2.0 * accel)
