@@ -123,13 +123,21 @@ def import_plan_items(mission, plan_path: Path, sys_id: int):
 _FIRMWARE = {3: ("ArduPilot", "ardupilot-copter"), 12: ("PX4", "px4-multicopter")}
 
 
+#: What a firmware does to a generic plan, per MAV_AUTOPILOT.
+_GENERIC_WHY = {3: "ArduPilot keeps hover times in whole seconds, truncated: a 0.07 s hover is 0 s",
+                12: "PX4 flies at most MPC_XY_VEL_MAX 12 m/s and accelerates at MPC_ACC_HOR 3 m/s^2"}
+
+
 def firmware_mismatch(plan_path: Path, autopilot) -> str | None:
     """Why ``plan_path`` is not for a vehicle whose MAVSDK ``Autopilot`` is ``autopilot``, or None.
 
     The plan's kinematics, hover rounding (ArduPilot: whole seconds) and home item are its firmware's, so a
     plan for PX4 flown by ArduPilot (or the reverse) would not fly as predicted. A generic plan (firmwareType
-    0, the ``paper`` template) or an unknown vehicle type is not refused here: if the vehicle cannot hold
-    the items, the verification says so."""
+    0, the ``paper`` template: exact hover times, instant acceleration, 50 m/s) would not either, on any
+    firmware: ArduPilot truncates its 0.07 s hovers to 0 s and PX4 flies it at most at 12 m/s with its
+    acceleration limits, so it is refused too, naming the template to plan with. Before, ArduPilot's
+    verification failed on the first fractional hover and PX4 took it silently. An unknown vehicle type is
+    not refused here."""
     from mavsdk import Autopilot
 
     vehicle = {Autopilot.ARDUPILOT: 3, Autopilot.PX4: 12}.get(autopilot)
@@ -137,7 +145,15 @@ def firmware_mismatch(plan_path: Path, autopilot) -> str | None:
         planned = int(json.loads(Path(plan_path).read_text(encoding="utf-8"))["mission"]["firmwareType"])
     except (OSError, ValueError, KeyError, TypeError):
         return None  # MAVSDK's importer names what is wrong with the file
-    if vehicle is None or planned not in _FIRMWARE or planned == vehicle:
+    if vehicle is None or planned == vehicle:
+        return None
+    if planned == 0:
+        vehicle_fw, template = _FIRMWARE[vehicle]
+        why = _GENERIC_WHY[vehicle]
+        return (f"{Path(plan_path).name} was planned with a generic template (firmwareType 0, e.g. paper: exact "
+                f"hovers, instant acceleration) but the vehicle is {vehicle_fw}: it would not fly as planned "
+                f"({why}): plan again with --template {template} (or --force)")
+    if planned not in _FIRMWARE:
         return None
     (plan_fw, _), (vehicle_fw, template) = _FIRMWARE[planned], _FIRMWARE[vehicle]
     return (f"{Path(plan_path).name} was planned for {plan_fw} (firmwareType {planned}) but the vehicle is "

@@ -193,13 +193,30 @@ def test_a_vehicle_that_changes_what_it_accepted_ends_with_the_item_not_at_the_t
     folder = _paper_folder(tmp_path / "m")
     with MockVehicle((1,), firmware="ardupilot") as mock:
         t0 = time.monotonic()
-        summary = bounded(lambda: upload_all(folder, connection=mock.url, timeout_s=30), 40)
+        # --force: a generic plan is refused before sending otherwise (test_a_generic_plan_...)
+        summary = bounded(lambda: upload_all(folder, connection=mock.url, timeout_s=30, force=True), 40)
         took = time.monotonic() - t0
     assert not summary.ok and not summary.results
     message = str(summary.failures[0])
     assert message.startswith("vehicle 1: the vehicle accepts the mission but holds it changed: item ")
     assert "param1 is 2.0 on the vehicle, 2.5 in the plan (the same after two accepted uploads, 2 in all;" in message
     assert took < 10, took
+
+
+@pytest.mark.parametrize("vehicle", ["ardupilot", "px4"])
+def test_a_generic_paper_plan_is_refused_on_either_firmware_before_anything_is_sent(tmp_path, vehicle):
+    """The paper template's exact short hovers and instant 50 m/s flight cannot be flown as planned: ArduPilot's
+    verification used to fail on the first fractional hover, PX4 took the plan silently."""
+    folder = _paper_folder(tmp_path / "m")
+    with MockVehicle((1,), firmware=vehicle) as mock:
+        result = bounded(lambda: CliRunner().invoke(
+            main, ["upload", str(folder), "--sys-id", "1", "--connection", mock.url, "--timeout", "10"]))
+        assert result.exit_code == 1
+        (line,) = result.stderr.strip().splitlines()
+        assert line.startswith("gcs: error: vehicle 1: uav-1.plan was planned with a generic template "
+                               "(firmwareType 0, e.g. paper")
+        assert f"plan again with --template {TEMPLATES[vehicle]} (or --force)" in line
+        assert not mock.received("MISSION_COUNT", 1) and mock.mission(1) == ()
 
 
 @pytest.mark.parametrize("planned, vehicle", [("px4", "ardupilot"), ("ardupilot", "px4")])
