@@ -212,7 +212,8 @@ def test_a_generic_paper_plan_is_refused_on_either_firmware_before_anything_is_s
         result = bounded(lambda: CliRunner().invoke(
             main, ["upload", str(folder), "--sys-id", "1", "--connection", mock.url, "--timeout", "10"]))
         assert result.exit_code == 1
-        (line,) = result.stderr.strip().splitlines()
+        # one error line (other stderr lines, e.g. log records another test routed there, are not ours)
+        (line,) = [x for x in result.stderr.splitlines() if x.startswith("gcs: error:")]
         assert line.startswith("gcs: error: vehicle 1: uav-1.plan was planned with a generic template "
                                "(firmwareType 0, e.g. paper")
         assert f"plan again with --template {TEMPLATES[vehicle]} (or --force)" in line
