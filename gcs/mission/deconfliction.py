@@ -30,8 +30,10 @@ WAIT_ALLOWANCE_S = 60.0
 
 #: The re-plan at the top layer's altitude is skipped when a cure of the plan itself comes within this
 #: fraction of the plan's T laid out in layers (the re-plan plans under a worse channel, so that T is about
-#: the best it could reach); each re-plan is a whole planner run.
-REPLAN_SLACK = 0.01
+#: the best it could reach); each re-plan is a whole planner run. 3 %: on the bundled example with the jerk-
+#: limited templates the take-off waits come 2.0 % above that T, and the re-plan they then triggered took a
+#: second planner run (plan time 2.0 -> 3.5 s) to land 7 % above the waits (1186.7 against 1105.5 s).
+REPLAN_SLACK = 0.03
 
 
 @dataclass(frozen=True, eq=False)
