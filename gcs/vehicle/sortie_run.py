@@ -161,7 +161,7 @@ class SortieRun:
                        f"{target.start_s:.1f} s; --max-late {self.max_late_s:g} s): not flown, the plan's separation "
                        "holds only at its times")
             return
-        if when.late_s > 0 and self.recheck is not None:
+        if when.late_s > 0:  # _separated lets it stand when there is no re-check
             when = self._separated(when, target, who)
             if when is None:
                 return
